@@ -1,0 +1,37 @@
+"""Hardware abstraction layer: device lifecycle and the Arm, Gripper,
+MobileBase and Camera interfaces. Safety limits are enforced here, before a
+command reaches a driver, so no planner output is trusted with them."""
+
+from .arm import Arm, ArmConfig, ArmLimits, ArmState
+from .camera import Camera, CameraConfig, Frame
+from .device import (
+    Device,
+    DeviceConfig,
+    DeviceError,
+    DeviceNotConnectedError,
+    DeviceStateError,
+    DeviceTimeoutError,
+    LifecycleState,
+    SafetyLimitError,
+    command,
+    readable,
+)
+from .geometry import Box, Pose, Pose2D
+from .gripper import Gripper, GripperConfig, GripperState
+from .mobile_base import BaseState, MobileBase, MobileBaseConfig, NavStatus
+
+__all__ = [
+    "Arm", "ArmConfig", "ArmLimits", "ArmState",
+    "BaseState", "Box",
+    "Camera", "CameraConfig",
+    "Device", "DeviceConfig", "DeviceError", "DeviceNotConnectedError", "DeviceStateError",
+    "DeviceTimeoutError",
+    "Frame",
+    "Gripper", "GripperConfig", "GripperState",
+    "LifecycleState",
+    "MobileBase", "MobileBaseConfig",
+    "NavStatus",
+    "Pose", "Pose2D",
+    "SafetyLimitError",
+    "command", "readable",
+]

@@ -1,0 +1,125 @@
+"""Every hook an omniact plugin can implement. Nothing else lives here.
+
+Plugins are modules or objects found through the ``omniact`` entry-point group
+(or registered by hand with :meth:`omniact_sdk.plugins.PluginHost.register`).
+Implement a hook with the public marker::
+
+    from omniact_sdk import hookimpl
+
+    @hookimpl
+    def omniact_register_skills(register):
+        register(PickAndPlace())
+
+All hooks are called by keyword and take a single ``register`` callback, so one
+plugin may contribute any number of items. ``register`` raises
+:class:`omniact_sdk.errors.DuplicateNameError` when a name is already taken; a
+plugin whose hook raises is reported and none of its items from that hook are
+kept (in strict mode the error propagates).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Callable
+
+import pluggy
+
+if TYPE_CHECKING:
+    from .hal.device import Device
+    from .skills import Skill
+
+_hookspec = pluggy.HookspecMarker("omniact")
+
+#: ``register(skill)``: a :class:`~omniact_sdk.skills.Skill` instance or class.
+RegisterSkill = Callable[["Skill"], None]
+#: ``register(name, device_class)``: a :class:`~omniact_sdk.hal.device.Device` subclass.
+RegisterDriver = Callable[[str, "type[Device]"], None]
+#: ``register(name, factory)``: ``factory(**options)`` builds the component.
+RegisterFactory = Callable[[str, Callable[..., Any]], None]
+
+
+# -- action space ------------------------------------------------------------
+
+
+@_hookspec
+def omniact_register_skills(register: RegisterSkill) -> None:
+    """Contribute skills to the action space.
+
+    :param register: call ``register(skill)`` once per skill; ``skill`` is a
+        :class:`~omniact_sdk.skills.Skill` subclass or instance. Its ``name``
+        and ``aliases`` must be unique across all plugins.
+
+    Since 0.1.
+    """
+
+
+# -- hardware abstraction layer ---------------------------------------------
+
+
+@_hookspec
+def omniact_register_drivers(register: RegisterDriver) -> None:
+    """Contribute HAL drivers that a deployment file can name.
+
+    :param register: call ``register(name, device_class)``; ``name`` is what a
+        deployment writes as ``driver = "..."`` (convention:
+        ``<plugin>.<kind>``, e.g. ``sim_mujoco.arm``) and ``device_class`` is a
+        subclass of :class:`~omniact_sdk.hal.device.Device` (usually of
+        ``Arm``, ``Gripper``, ``MobileBase`` or ``Camera``) whose ``Config``
+        validates the device's settings.
+
+    Since 0.1.
+    """
+
+
+# -- execution ---------------------------------------------------------------
+
+
+@_hookspec
+def omniact_register_monitors(register: RegisterFactory) -> None:
+    """Contribute visual monitors (fast pixel tier, VLM tier, cascades).
+
+    :param register: call ``register(name, factory)``; ``factory(**options)``
+        returns an object implementing :class:`omniact_sdk.monitors.Monitor`.
+
+    Since 0.1.
+    """
+
+
+# -- memory ------------------------------------------------------------------
+
+
+@_hookspec
+def omniact_register_memory_backends(register: RegisterFactory) -> None:
+    """Contribute persistent memory stores.
+
+    :param register: call ``register(name, factory)``; ``factory(**options)``
+        returns an object implementing :class:`omniact_sdk.memory.MemoryStore`
+        (``sqlite`` and ``memory`` are built in).
+
+    Since 0.1.
+    """
+
+
+# -- planning ----------------------------------------------------------------
+
+
+@_hookspec
+def omniact_register_planners(register: RegisterFactory) -> None:
+    """Contribute planners (LLM, offline intent, scripted, ...).
+
+    :param register: call ``register(name, factory)``; ``factory(**options)``
+        returns an object implementing :class:`omniact_sdk.planners.Planner`.
+
+    Since 0.1.
+    """
+
+
+@_hookspec
+def omniact_register_model_clients(register: RegisterFactory) -> None:
+    """Contribute model clients (chat, vision, embeddings) that planners,
+    monitors and memory compressors can be configured to use.
+
+    :param register: call ``register(name, factory)``; ``factory(**options)``
+        returns a client object (see :mod:`omniact_sdk.models`).
+
+    Since 0.1.
+    """

@@ -1,0 +1,284 @@
+"""The plugin host: one object that owns a pluggy manager, finds plugins through
+the ``omniact`` entry-point group (lazily, once) and calls the hooks by keyword.
+
+Environment variables (read when a host is made):
+
+``OMNIACT_BLOCK_PLUGINS``
+    comma-separated entry-point names or globs never loaded (``web_tools.geocode,iot_mqtt.*``).
+``OMNIACT_DISABLE_PLUGIN_AUTOLOAD``
+    ``1``: load no entry points; only built-ins and explicitly registered plugins.
+``OMNIACT_STRICT_PLUGINS``
+    ``1``: a plugin that fails to import or register raises instead of being skipped.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import logging
+import os
+import traceback
+from dataclasses import asdict, dataclass, field
+from importlib import metadata
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Optional, Sequence
+
+import pluggy
+
+from . import hookspecs
+from .errors import DuplicateNameError, PluginError
+
+if TYPE_CHECKING:
+    from .skills import SkillRegistry
+
+__all__ = ["ENTRY_POINT_GROUP", "PluginHost", "PluginRecord", "hookimpl", "make_plugin_host"]
+
+ENTRY_POINT_GROUP = "omniact"
+ENV_BLOCK = "OMNIACT_BLOCK_PLUGINS"
+ENV_NO_AUTOLOAD = "OMNIACT_DISABLE_PLUGIN_AUTOLOAD"
+ENV_STRICT = "OMNIACT_STRICT_PLUGINS"
+
+hookimpl = pluggy.HookimplMarker("omniact")
+log = logging.getLogger("omniact.plugins")
+
+_BUILTINS = ("omniact_sdk.builtin",)
+
+
+def _truthy(value: Optional[str]) -> bool:
+    return (value or "").strip().lower() in ("1", "true", "yes", "on")
+
+
+def _split(value: Optional[str]) -> list[str]:
+    return [part.strip() for part in (value or "").split(",") if part.strip()]
+
+
+@dataclass
+class PluginRecord:
+    """What ``omniact plugins`` shows for one plugin."""
+
+    name: str
+    distribution: str = ""
+    version: str = ""
+    entry_point: str = ""
+    status: str = "pending"  # loaded | builtin | registered | blocked | failed
+    error: Optional[str] = None
+    provides: dict[str, list[str]] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class PluginHost:
+    """Owns the plugin manager of one deployment (no global state)."""
+
+    def __init__(
+        self,
+        *,
+        autoload: Optional[bool] = None,
+        blocked: Optional[Iterable[str]] = None,
+        only: Optional[Iterable[str]] = None,
+        strict: Optional[bool] = None,
+        builtins: bool = True,
+        entry_points: Optional[Sequence[metadata.EntryPoint]] = None,
+    ) -> None:
+        env = os.environ
+        self.autoload = (not _truthy(env.get(ENV_NO_AUTOLOAD))) if autoload is None else autoload
+        self.blocked = list(blocked or ()) + _split(env.get(ENV_BLOCK))
+        self.only = list(only) if only is not None else None
+        self.strict = _truthy(env.get(ENV_STRICT)) if strict is None else strict
+        self._entry_points = entry_points
+        self.pm = pluggy.PluginManager("omniact")
+        self.pm.add_hookspecs(hookspecs)
+        self._records: dict[str, PluginRecord] = {}
+        self._loaded = False
+        if builtins:
+            for modname in _BUILTINS:
+                module = __import__(modname, fromlist=["_"])
+                self._register(module, PluginRecord(name="core", distribution="omniact-sdk",
+                                                    version=_version("omniact-sdk"), entry_point=modname,
+                                                    status="builtin"))
+
+    # -- registration ------------------------------------------------------
+    def register(self, plugin: object, name: str) -> None:
+        """Add a plugin object by hand (tests, embedding). Duplicate names are errors."""
+        self._register(plugin, PluginRecord(name=name, entry_point=repr(plugin), status="registered"))
+
+    def _register(self, plugin: object, record: PluginRecord) -> None:
+        if record.name in self._records and self._records[record.name].status not in ("blocked", "failed"):
+            raise DuplicateNameError(f"a plugin named {record.name!r} is already registered")
+        try:
+            self.pm.register(plugin, name=record.name)
+        except ValueError as exc:  # pluggy: duplicate plugin object or name
+            raise DuplicateNameError(f"plugin {record.name!r}: {exc}") from None
+        self._records[record.name] = record
+
+    def unregister(self, name: str) -> None:
+        self.pm.unregister(name=name)
+        self._records.pop(name, None)
+
+    def is_blocked(self, name: str) -> bool:
+        if any(fnmatch.fnmatchcase(name, pat) for pat in self.blocked):
+            return True
+        return self.only is not None and not any(fnmatch.fnmatchcase(name, pat) for pat in self.only)
+
+    # -- discovery ---------------------------------------------------------
+    def load_entry_points(self) -> None:
+        """Import every ``omniact`` entry point once; failures are recorded, not raised
+        (unless strict)."""
+        if self._loaded:
+            return
+        self._loaded = True
+        if not self.autoload:
+            return
+        eps = self._entry_points
+        if eps is None:
+            eps = sorted(metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name)
+        for ep in eps:
+            dist = getattr(ep, "dist", None)
+            record = PluginRecord(
+                name=ep.name,
+                distribution=dist.metadata["Name"] if dist is not None else "",
+                version=dist.version if dist is not None else "",
+                entry_point=ep.value,
+            )
+            if ep.name in self._records and self._records[ep.name].status != "failed":
+                self._fail(record, f"duplicate plugin name (also provided by {self._records[ep.name].entry_point})")
+                continue
+            if self.is_blocked(ep.name):
+                record.status = "blocked"
+                self._records[ep.name] = record
+                continue
+            try:
+                plugin = ep.load()
+            except Exception as exc:  # a broken plugin must not take the process down
+                self._fail(record, f"import failed: {type(exc).__name__}: {exc}", exc)
+                continue
+            record.status = "loaded"
+            try:
+                self._register(plugin, record)
+            except Exception as exc:
+                self._fail(record, f"registration failed: {exc}", exc)
+
+    def _fail(self, record: PluginRecord, error: str, exc: Optional[BaseException] = None) -> None:
+        record.status = "failed"
+        record.error = error
+        self._records[record.name] = record
+        if exc is not None:
+            log.debug("plugin %s failed:\n%s", record.name, "".join(traceback.format_exception(exc)))
+        log.warning("omniact plugin %r skipped: %s", record.name, error)
+        if self.strict:
+            raise PluginError(record.name, error) from exc
+
+    def records(self) -> list[PluginRecord]:
+        self.load_entry_points()
+        self._collect_provides()
+        return sorted(self._records.values(), key=lambda r: (r.status != "builtin", r.name))
+
+    # -- hook calls --------------------------------------------------------
+    def _call_register_hook(self, hook_name: str, register: Callable[..., None]) -> None:
+        """Call one registration hook plugin by plugin so that a failing plugin
+        loses only its own contributions (all-or-nothing per plugin)."""
+        self.load_entry_points()
+        hook = getattr(self.pm.hook, hook_name)
+        for impl in reversed(hook.get_hookimpls()):  # registration order
+            staged: list[tuple[Any, ...]] = []
+
+            def stage(*args: Any, _staged: list = staged) -> None:
+                _staged.append(args)
+
+            try:
+                impl.function(register=stage)
+                for args in staged:
+                    register(impl.plugin_name, *args)
+            except Exception as exc:
+                record = self._records.get(impl.plugin_name) or PluginRecord(name=impl.plugin_name)
+                self._fail(record, f"{hook_name} raised {type(exc).__name__}: {exc}", exc)
+                self.pm.unregister(name=impl.plugin_name)
+
+    def _named(self, hook_name: str, kind: str) -> dict[str, Callable[..., Any]]:
+        out: dict[str, Callable[..., Any]] = {}
+        owners: dict[str, str] = {}
+
+        def add(owner: str, name: str, factory: Callable[..., Any]) -> None:
+            if not isinstance(name, str) or not name:
+                raise ValueError(f"{kind} name must be a non-empty string, got {name!r}")
+            if not callable(factory):
+                raise TypeError(f"{kind} {name!r}: factory is not callable")
+            if name in out:
+                raise DuplicateNameError(f"{kind} {name!r} from {owner} is already registered by {owners[name]}")
+            out[name] = factory
+            owners[name] = owner
+
+        self._call_register_hook(hook_name, add)
+        return out
+
+    def skills(self) -> "SkillRegistry":
+        """A fresh registry holding every skill of every active plugin."""
+        from .skills import SkillRegistry
+
+        while True:
+            registry = SkillRegistry()
+            failed_before = self._failed_count()
+            self._call_register_hook("omniact_register_skills",
+                                     lambda owner, item: registry.register(item, owner=owner))
+            if self._failed_count() == failed_before:
+                return registry
+            # A plugin failed half-way: rebuild without it so nothing of it remains.
+
+    def _failed_count(self) -> int:
+        return sum(r.status == "failed" for r in self._records.values())
+
+    def drivers(self) -> dict[str, Callable[..., Any]]:
+        return self._stable("omniact_register_drivers", "driver")
+
+    def monitors(self) -> dict[str, Callable[..., Any]]:
+        return self._stable("omniact_register_monitors", "monitor")
+
+    def memory_backends(self) -> dict[str, Callable[..., Any]]:
+        return self._stable("omniact_register_memory_backends", "memory backend")
+
+    def planners(self) -> dict[str, Callable[..., Any]]:
+        return self._stable("omniact_register_planners", "planner")
+
+    def model_clients(self) -> dict[str, Callable[..., Any]]:
+        return self._stable("omniact_register_model_clients", "model client")
+
+    def _stable(self, hook_name: str, kind: str) -> dict[str, Callable[..., Any]]:
+        while True:
+            failed_before = self._failed_count()
+            out = self._named(hook_name, kind)
+            if self._failed_count() == failed_before:
+                return out
+
+    def _collect_provides(self) -> None:
+        """Fill each record's ``provides`` (what it registered, by kind)."""
+        for rec in self._records.values():
+            rec.provides = {}
+        kinds = {
+            "skills": "omniact_register_skills",
+            "drivers": "omniact_register_drivers",
+            "monitors": "omniact_register_monitors",
+            "memory_backends": "omniact_register_memory_backends",
+            "planners": "omniact_register_planners",
+            "model_clients": "omniact_register_model_clients",
+        }
+        for kind, hook_name in kinds.items():
+            def note(owner: str, item: Any, *rest: Any, _kind: str = kind) -> None:
+                label = item if isinstance(item, str) else getattr(item, "name", repr(item))
+                rec = self._records.get(owner)
+                if rec is not None:
+                    rec.provides.setdefault(_kind, []).append(label)
+
+            self._call_register_hook(hook_name, note)
+
+
+def _version(dist: str) -> str:
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        from . import __version__
+
+        return __version__
+
+
+def make_plugin_host(**kwargs: Any) -> PluginHost:
+    """Build a :class:`PluginHost`; keyword arguments as for its constructor."""
+    return PluginHost(**kwargs)

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Create .venv and install the SDK with every bundled plugin (editable), the
+# test tools and, when run as root, the Debian packages the tests use.
+# Safe to run again: it reinstalls only when a pyproject.toml changed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+venv="$root/.venv"
+py=${PYTHON:-python3}
+
+log() { printf '[setup] %s\n' "$*" >&2; }
+
+# -- system packages (Mosquitto for the MQTT tests) ---------------------------
+apt_pkgs=()
+command -v mosquitto >/dev/null 2>&1 || [ -x /usr/sbin/mosquitto ] || apt_pkgs+=(mosquitto)
+if [ ${#apt_pkgs[@]} -gt 0 ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    log "installing ${apt_pkgs[*]} (apt)"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq >/dev/null 2>&1 || true
+    apt-get install -y -qq --no-install-recommends "${apt_pkgs[@]}" >/dev/null
+  else
+    log "not root: install ${apt_pkgs[*]} yourself for the MQTT tests (they are skipped without it)"
+  fi
+fi
+
+# -- virtual environment -------------------------------------------------------
+if [ ! -x "$venv/bin/python" ]; then
+  log "creating $venv"
+  "$py" -m venv "$venv"
+fi
+vpy="$venv/bin/python"
+
+stamp="$venv/.omniact-installed"
+shopt -s nullglob
+want=$(cat pyproject.toml plugins/*/pyproject.toml scripts/setup.sh | sha256sum | cut -d" " -f1)
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
+  log "environment up to date ($venv)"
+  exit 0
+fi
+
+log "installing build tools"
+"$vpy" -m pip install -q --upgrade pip setuptools wheel
+targets=(-e ".[test,cv]")
+for dir in plugins/*/; do
+  [ -f "$dir/pyproject.toml" ] || continue
+  extras=$("$vpy" - "$dir/pyproject.toml" <<'PY'
+import sys, tomllib
+data = tomllib.load(open(sys.argv[1], "rb"))
+extras = data.get("project", {}).get("optional-dependencies", {})
+print(",".join(e for e in ("test", "sim") if e in extras))
+PY
+)
+  if [ -n "$extras" ]; then targets+=(-e "${dir%/}[$extras]"); else targets+=(-e "${dir%/}"); fi
+done
+log "installing ${targets[*]}"
+"$vpy" -m pip install -q --no-build-isolation "${targets[@]}"
+echo "$want" > "$stamp"
+log "done: $venv"
