@@ -128,3 +128,35 @@ class PlannerStep(BaseModel):
     @property
     def is_final(self) -> bool:
         return self.next_step is None and not self.needs_human_input
+
+
+class CallOutcome(BaseModel):
+    """Execution feedback for one call: the result code, plus for physical calls
+    the monitor's verdict (the paper's visual-differencing JSON) and its
+    ``state_update`` for the planner."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    call: SkillCall
+    result: SkillResult
+    verdict: Optional[dict[str, Any]] = None
+    state_update: str = ""
+    frames: list[str] = Field(default_factory=list)  # references (paths) to before/during/after images
+
+    @property
+    def ok(self) -> bool:
+        return self.result.ok
+
+
+class StepFeedback(BaseModel):
+    """What the executor hands back to the planner after one step."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    step_number: int = 0
+    outcomes: list[CallOutcome] = Field(default_factory=list)
+    error: Optional[str] = None  # validation or executor-level failure, as text for the model
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None and all(o.ok for o in self.outcomes)

@@ -81,8 +81,10 @@ class SkillContext:
     """What a running skill may use. Built by the executor for each call.
 
     ``devices`` maps deployment device names to live HAL devices; ``settings``
-    is the skill's own section of the deployment file; ``resources`` is a cache
-    shared by all skills of one deployment (one MQTT client for four devices).
+    is the deployment's whole ``[settings]`` table (each plugin reads and
+    validates its own key with :func:`omniact_sdk.config.section`);
+    ``resources`` is a cache shared by all skills of one deployment (one MQTT
+    client for four devices, the simulator world, output channels).
     """
 
     devices: Mapping[str, "Device"] = field(default_factory=dict)
