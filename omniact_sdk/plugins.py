@@ -19,7 +19,7 @@ import os
 import traceback
 from dataclasses import asdict, dataclass, field
 from importlib import metadata
-from typing import TYPE_CHECKING, Any, Callable, Iterable, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping, Optional, Sequence
 
 import pluggy
 
@@ -78,8 +78,9 @@ class PluginHost:
         strict: Optional[bool] = None,
         builtins: bool = True,
         entry_points: Optional[Sequence[metadata.EntryPoint]] = None,
+        environ: Optional[Mapping[str, str]] = None,
     ) -> None:
-        env = os.environ
+        env = os.environ if environ is None else environ
         self.autoload = (not _truthy(env.get(ENV_NO_AUTOLOAD))) if autoload is None else autoload
         self.blocked = list(blocked or ()) + _split(env.get(ENV_BLOCK))
         self.only = list(only) if only is not None else None
