@@ -179,7 +179,7 @@ class PluginHost:
         loses only its own contributions (all-or-nothing per plugin)."""
         self.load_entry_points()
         hook = getattr(self.pm.hook, hook_name)
-        for impl in reversed(hook.get_hookimpls()):  # registration order
+        for impl in hook.get_hookimpls():  # registration order: built-ins first
             staged: list[tuple[Any, ...]] = []
 
             def stage(*args: Any, _staged: list = staged) -> None:

@@ -141,22 +141,42 @@ def validate_step(registry: "SkillRegistry", raw: Any, *, max_calls: int = 8) ->
     data = parse_json(raw)
     if not isinstance(data, dict):
         raise StepValidationError([StepIssue("", f"expected a JSON object, got {type(data).__name__}")])
+    # next_step is checked call by call so that errors carry a plain path
+    # (next_step[1].action) instead of pydantic's union branches.
+    raw_next = data.get("next_step")
+    many = isinstance(raw_next, list)
+    raw_calls = raw_next if many else ([] if raw_next is None else [raw_next])
+    if len(raw_calls) > max_calls:
+        raise StepValidationError([StepIssue("next_step", f"{len(raw_calls)} calls in one step; at most {max_calls}")])
+    issues: list[StepIssue] = []
+    parsed: list[SkillCall] = []
     try:
-        step = PlannerStep.model_validate(data)
+        step = PlannerStep.model_validate({k: v for k, v in data.items() if k != "next_step"})
     except ValidationError as exc:
-        raise StepValidationError(_pydantic_issues("", exc)) from None
+        issues.extend(_pydantic_issues("", exc))
+        step = PlannerStep()
     except RecursionError:
         raise StepValidationError([StepIssue("", "the JSON is nested too deeply")]) from None
+    for i, raw_call in enumerate(raw_calls):
+        prefix = f"next_step[{i}]" if many else "next_step"
+        if not isinstance(raw_call, dict):
+            issues.append(StepIssue(prefix, f"expected an object with action and parameters, got {type(raw_call).__name__}"))
+            continue
+        try:
+            parsed.append(SkillCall.model_validate(raw_call))
+        except ValidationError as exc:
+            issues.extend(_pydantic_issues(prefix, exc))
+        except RecursionError:
+            issues.append(StepIssue(prefix, "the call is nested too deeply"))
+    if issues:
+        raise StepValidationError(issues)
+    step.next_step = (parsed if many else parsed[0]) if raw_calls else None
 
     calls = step.calls
-    if len(calls) > max_calls:
-        raise StepValidationError([StepIssue("next_step", f"{len(calls)} calls in one step; at most {max_calls}")])
     if step.needs_human_input and not (step.user_question or "").strip() and not calls:
         raise StepValidationError([StepIssue("user_question", "needs_human_input is true but no question is given")])
 
-    issues: list[StepIssue] = []
     bound: list[BoundCall] = []
-    many = isinstance(step.next_step, list)
     for i, call in enumerate(calls):
         prefix = f"next_step[{i}]" if many else "next_step"
         issue_count = len(issues)

@@ -1,0 +1,65 @@
+"""The ``omniact`` command. Each subcommand is a module in
+:mod:`omniact_sdk.commands` defining ``HELP``, ``add_arguments(parser)`` and
+``run(args) -> int``; modules keep their top-level imports light so that
+``omniact --help`` stays fast."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import pkgutil
+import sys
+from typing import Optional, Sequence
+
+from . import __version__
+from .errors import OmniActError
+
+# Shown first, in this order; any other module in omniact_sdk.commands follows.
+_ORDER = ("run", "demo", "plan", "plugins", "skills", "bench", "report")
+
+
+def _command_modules() -> list[str]:
+    from . import commands
+
+    found = {m.name for m in pkgutil.iter_modules(commands.__path__) if not m.name.startswith("_")}
+    return [n for n in _ORDER if n in found] + sorted(found - set(_ORDER))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="omniact",
+        description="OmniAct SDK: plan, execute and verify actions across web tools, "
+        "smart-home devices and robots.",
+    )
+    parser.add_argument("--version", action="version", version=f"omniact-sdk {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in _command_modules():
+        module = importlib.import_module(f"{__package__}.commands.{name}")
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    if not getattr(args, "_run", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except OmniActError as exc:
+        print(f"omniact {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"omniact {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
