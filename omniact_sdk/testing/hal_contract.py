@@ -100,9 +100,10 @@ class DeviceContract:
     def test_invalid_transitions_raise(self, device: Device) -> None:
         with pytest.raises(DeviceStateError):
             device.activate()
-        device.configure()
         with pytest.raises(DeviceStateError):
             device.deactivate()
+        device.configure()
+        device.configure()  # a transition to the current state is a no-op
         device.shutdown()
         with pytest.raises(DeviceStateError):
             device.configure()

@@ -1,0 +1,6 @@
+"""Startup cost of the SDK: `python benchmarks/runtime.py [--quick]` (same as `omniact bench runtime`)."""
+import sys
+
+from omniact_sdk.bench.runtime import main
+
+sys.exit(main())

@@ -1,0 +1,28 @@
+"""Importing the SDK and discovering every installed plugin must not import any
+heavy package: an appliance without torch, MuJoCo or OpenCV still starts, and
+one with them starts fast. (Timings are in benchmarks/runtime.py, not here.)"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from omniact_sdk.bench.runtime import HEAVY, _DISCOVER, _IMPORT
+
+
+def _run(code: str) -> dict:
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_import_pulls_in_nothing_heavy():
+    res = _run(_IMPORT % (HEAVY + ("pydantic", "pluggy"),))
+    assert res["heavy"] == [], "import omniact_sdk must stay lazy"
+
+
+def test_discovering_all_bundled_plugins_pulls_in_nothing_heavy():
+    res = _run(_DISCOVER % (HEAVY,))
+    assert res["heavy"] == [], f"a plugin imports a heavy package at registration: {res['heavy']}"
+    assert res["counts"]["skills"] >= 2
