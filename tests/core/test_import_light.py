@@ -18,8 +18,11 @@ def _run(code: str) -> dict:
 
 
 def test_import_pulls_in_nothing_heavy():
-    res = _run(_IMPORT % (HEAVY + ("pydantic", "pluggy"),))
+    watched = HEAVY + ("pydantic", "pluggy")
+    res = _run(f"import json, sys, omniact_sdk; print(json.dumps({{'heavy': [m for m in {watched!r} if m in sys.modules]}}))")
     assert res["heavy"] == [], "import omniact_sdk must stay lazy"
+    res = _run(_IMPORT % (HEAVY,))
+    assert res["heavy"] == [], "the skill and validation modules must not import heavy packages"
 
 
 def test_discovering_all_bundled_plugins_pulls_in_nothing_heavy():
