@@ -1,0 +1,1 @@
+"""One module per device skill; each is its own ``omniact`` entry point."""

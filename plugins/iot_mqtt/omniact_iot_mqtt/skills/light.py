@@ -1,0 +1,142 @@
+"""``control_light(device, action, brightness)``: Home Assistant JSON-schema
+lights and Zigbee2MQTT lights (both take ``{"state": "ON", "brightness": N}``
+on the command topic and echo the same shape on the state topic)."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Literal, Optional
+
+from pydantic import Field
+
+from omniact_sdk.actions import ActionType, Domain, ResultCode, SkillResult
+from omniact_sdk.plugins import hookimpl
+from omniact_sdk.skills import Skill, SkillContext, SkillParams
+
+from ..devices import LIGHT, DeviceSpec
+from ..hub import MqttHub
+from ._common import MqttSkill, Refused, pick_device, verified
+
+DEFAULT_STEP = 20  # percent, for brighten/dim without a brightness
+_GENERIC = ("light", "the light", "lights", "lamp")
+
+
+class LightParams(SkillParams):
+    device: str = Field(default="", max_length=128,
+                        description="Light name as discovered, e.g. 'living room light'; empty: the default light.")
+    action: Literal["on", "off", "toggle", "brighten", "dim"] = Field(
+        description="on (optionally at a brightness), off, toggle, or brighten/dim by a step.")
+    brightness: Optional[int] = Field(
+        default=None, ge=0, le=100,
+        description="Percent. With on: the level to set. With brighten/dim: the step (default 20).")
+
+
+def to_device(percent: int, scale: int) -> int:
+    return max(1, round(percent * scale / 100)) if percent > 0 else 0
+
+
+def to_percent(value: Any, scale: int) -> Optional[int]:
+    try:
+        return round(float(value) * 100 / scale)
+    except (TypeError, ValueError):
+        return None
+
+
+def _state(values: dict[str, Any]) -> Optional[str]:
+    state = values.get("state")
+    return str(state).upper() if state is not None else None
+
+
+class ControlLight(MqttSkill):
+    """Turn a smart light on or off, set its brightness in percent, or make it
+    brighter or dimmer. Verified by the light's own state report."""
+
+    name = "control_light"
+    action_type = ActionType.TOOL
+    domain = Domain.CYBER
+    Params = LightParams
+    kind = LIGHT
+    sentences = (
+        "(turn|switch) on [the] {device}|action=on",
+        "(turn|switch) [the] {device} on|action=on",
+        "(turn|switch) off [the] {device}|action=off",
+        "(turn|switch) [the] {device} off|action=off",
+        "(turn|switch) on [the] {device} (to|at) {brightness}[ ]%|action=on",
+        "set [the] {device} [brightness] to {brightness}[ ]%|action=on",
+        "set [the] brightness of [the] {device} to {brightness}[ ]%|action=on",
+        "(turn up|increase|raise) [the] brightness of [the] {device}|action=brighten",
+        "(turn up|raise|increase) [the] {device}['s] brightness|action=brighten",
+        "(brighten|turn up) [the] {device}|action=brighten",
+        "(turn down|decrease|lower) [the] brightness of [the] {device}|action=dim",
+        "(turn down|lower|decrease) [the] {device}['s] brightness|action=dim",
+        "(dim|turn down) [the] {device}|action=dim",
+        "toggle [the] {device}|action=toggle",
+        "(turn|switch) on the (light|lights) [(to|at) {brightness}[ ]%]|action=on",
+        "(turn|switch) off the (light|lights)|action=off",
+    )
+
+    def run(self, params: LightParams, ctx: SkillContext, hub: MqttHub, timeout: float) -> SkillResult:
+        spec = pick_device(hub, LIGHT, params.device, hub.settings.default_light, _GENERIC)
+        command, expect = plan_light(spec, params, hub.directory.snapshot(spec.uid)[0])
+        scale = int(spec.capabilities.get("brightness_scale", 255))
+        requested = {"state": expect["state"]}
+        if "brightness" in expect:
+            requested["brightness"] = to_percent(expect["brightness"], scale)
+        return verified(hub, spec, [(spec.command_topic, command)], light_matcher(expect, scale),
+                        requested, lambda v: _view(v, scale), ctx, timeout)
+
+
+def plan_light(spec: DeviceSpec, params: LightParams, current: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The JSON command and the state that confirms it."""
+    scale = int(spec.capabilities.get("brightness_scale", 255))
+    dimmable = bool(spec.capabilities.get("dimmable", True))
+    action = params.action
+    if action == "toggle":
+        action = "off" if _state(current) == "ON" else "on"
+    if action in ("brighten", "dim") or (action == "on" and params.brightness):
+        if not dimmable:
+            raise Refused(ResultCode.REJECTED, f"{spec.name} cannot be dimmed (on/off only)", device=spec.name)
+    if action == "off" or (action == "on" and params.brightness == 0):
+        return {"state": "OFF"}, {"state": "OFF"}
+    if action == "on":
+        if params.brightness is None:
+            return {"state": "ON"}, {"state": "ON"}
+        level = to_device(params.brightness, scale)
+        return {"state": "ON", "brightness": level}, {"state": "ON", "brightness": level}
+    # brighten / dim: relative to what the light last reported
+    if _state(current) == "ON":
+        now = to_percent(current.get("brightness"), scale)
+        now = 100 if now is None else now  # on without a level is full brightness
+    else:
+        now = 0
+    step = params.brightness if params.brightness is not None else DEFAULT_STEP
+    target = min(100, now + step) if action == "brighten" else max(1, now - step)
+    level = to_device(target, scale)
+    return {"state": "ON", "brightness": level}, {"state": "ON", "brightness": level}
+
+
+def light_matcher(expect: dict[str, Any], scale: int) -> Callable[[dict[str, Any]], bool]:
+    tolerance = max(1, round(scale / 100))  # devices round percent steps differently
+
+    def matches(values: dict[str, Any]) -> bool:
+        if _state(values) != expect["state"]:
+            return False
+        if "brightness" in expect:
+            try:
+                return abs(float(values.get("brightness")) - expect["brightness"]) <= tolerance
+            except (TypeError, ValueError):
+                return False
+        return True
+
+    return matches
+
+
+def _view(values: dict[str, Any], scale: int) -> dict[str, Any]:
+    out: dict[str, Any] = {"state": _state(values)}
+    if values.get("brightness") is not None:
+        out["brightness"] = to_percent(values.get("brightness"), scale)
+    return out
+
+
+@hookimpl
+def omniact_register_skills(register: Callable[[Skill], None]) -> None:
+    register(ControlLight())
