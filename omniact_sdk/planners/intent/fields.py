@@ -1,0 +1,113 @@
+"""What kind of value each skill parameter takes, read from its JSON schema,
+and which names of the world can fill it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Optional
+
+if TYPE_CHECKING:
+    from ...skills import Skill
+
+# Which world lists fill a text parameter, by parameter name. A skill can say it
+# explicitly with Field(json_schema_extra={"vocabulary": "places"}).
+FIELD_VOCABULARY: dict[str, tuple[str, ...]] = {
+    "device": ("devices",),
+    "device_name": ("devices",),
+    "item_name": ("objects",),
+    "item": ("objects",),
+    "object": ("objects",),
+    "object_name": ("objects",),
+    "with_item": ("objects",),
+    "source": ("containers", "places", "objects"),
+    "target": ("containers", "places", "objects"),
+    "target_location": ("places",),
+    "destination": ("places",),
+    "place": ("places", "containers"),
+    "room": ("places",),
+    "area": ("places",),
+    "recipient": ("agents",),
+}
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """One parameter: ``kind`` is enum | integer | number | boolean | text."""
+
+    name: str
+    kind: str
+    required: bool = False
+    enum: tuple[Any, ...] = ()
+    minimum: Optional[float] = None
+    maximum: Optional[float] = None
+    vocabulary: tuple[str, ...] = ()
+    description: str = ""
+    has_default: bool = False
+
+
+@dataclass
+class SkillFields:
+    skill: "Skill"
+    fields: dict[str, FieldSpec] = field(default_factory=dict)
+
+
+def _resolve(prop: dict[str, Any], defs: dict[str, Any]) -> dict[str, Any]:
+    if "$ref" in prop:
+        ref = prop["$ref"].rsplit("/", 1)[-1]
+        merged = dict(defs.get(ref, {}))
+        merged.update({k: v for k, v in prop.items() if k != "$ref"})
+        return _resolve(merged, defs)
+    for key in ("anyOf", "oneOf"):
+        if key in prop:
+            options = [_resolve(p, defs) for p in prop[key] if p.get("type") != "null"]
+            if len(options) == 1:
+                merged = dict(options[0])
+                merged.update({k: v for k, v in prop.items() if k not in (key,)})
+                return merged
+            enums = [v for p in options for v in p.get("enum", [p["const"]] if "const" in p else [])]
+            if enums and all("enum" in p or "const" in p for p in options):
+                return {**{k: v for k, v in prop.items() if k != key}, "enum": enums}
+            types = {p.get("type") for p in options}
+            if types <= {"integer", "number"}:
+                return {**{k: v for k, v in prop.items() if k != key}, "type": "number"}
+            return {**{k: v for k, v in prop.items() if k != key}, "type": "string"}
+    if "const" in prop and "enum" not in prop:
+        return {**prop, "enum": [prop["const"]]}
+    return prop
+
+
+def vocabulary_for(name: str, prop: Optional[dict[str, Any]] = None) -> tuple[str, ...]:
+    hint = (prop or {}).get("vocabulary")
+    if isinstance(hint, str):
+        return (hint,)
+    if isinstance(hint, (list, tuple)):
+        return tuple(str(h) for h in hint)
+    return FIELD_VOCABULARY.get(name, ())
+
+
+def skill_fields(skill: "Skill") -> dict[str, FieldSpec]:
+    """Every parameter of ``skill`` as a :class:`FieldSpec`."""
+    schema = skill.Params.model_json_schema()
+    defs = schema.get("$defs", {})
+    required = set(schema.get("required", []))
+    model_fields = getattr(skill.Params, "model_fields", {})
+    out: dict[str, FieldSpec] = {}
+    for name, raw in (schema.get("properties") or {}).items():
+        prop = _resolve(raw, defs)
+        if "enum" in prop:
+            kind = "enum"
+        else:
+            kind = {"integer": "integer", "number": "number", "boolean": "boolean"}.get(prop.get("type", ""), "text")
+        info = model_fields.get(name)
+        out[name] = FieldSpec(
+            name=name,
+            kind=kind,
+            required=name in required,
+            enum=tuple(prop.get("enum", ())),
+            minimum=prop.get("minimum", prop.get("exclusiveMinimum")),
+            maximum=prop.get("maximum", prop.get("exclusiveMaximum")),
+            vocabulary=vocabulary_for(name, prop) if kind == "text" else (),
+            description=str(prop.get("description", "")),
+            has_default=bool(info is not None and not info.is_required()),
+        )
+    return out

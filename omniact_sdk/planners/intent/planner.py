@@ -1,0 +1,286 @@
+"""The offline intent planner: sentence templates instead of a model, closed
+loop over the executor's feedback.
+
+Per request: split into clauses, match each to a skill call, ask the user about
+any clause it cannot match or fill. Per round: read the last feedback; retry a
+failed physical step (re-observing first) up to ``max_retries``; give up on
+what cannot be done and skip the observations that depended on it; end with a
+spoken report built from the observations."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
+
+from ...actions import ActionType, PlannerStep, ResultCode, SkillCall, StepAnalysis, StepFeedback
+from ..world import default_world, names_of
+from .clauses import split_atoms
+from .matcher import REPORT_SENTENCES, IntentMatcher, Unmatched
+from .report import ItemRecord, compose_report, describe_call, is_informational, is_physical
+from .resolve import BoundIntent, Question, bind
+
+if TYPE_CHECKING:
+    from ...skills import SkillRegistry
+    from ..base import PlanningContext
+
+#: Result codes of a physical step worth another attempt (transient or recoverable).
+RETRYABLE = frozenset({ResultCode.FAILED, ResultCode.PREEMPTED, ResultCode.TIMEOUT, ResultCode.MISMATCH,
+                       ResultCode.ERROR})
+DEFAULTS: dict[str, Any] = {"with_item": "none", "pick_and_place.source": "table"}
+REPORT_POLICIES = ("auto", "requested", "always", "never")
+
+
+@dataclass
+class Plan:
+    """A parsed request: the calls in order, questions, whether a report was asked for."""
+
+    request: str
+    items: list[ItemRecord] = field(default_factory=list)
+    questions: list[Question] = field(default_factory=list)
+    report_requested: bool = False
+
+    @property
+    def calls(self) -> list[SkillCall]:
+        return [i.call for i in self.items]
+
+
+class IntentPlanner:
+    """Planner ``intent``: no model, templates from the skills' ``sentences``.
+
+    ``world`` is used when the planning context has none; ``defaults`` fills
+    parameters no clause mentions (``"with_item"`` or ``"pick_and_place.source"``);
+    ``report`` is when to speak a final report: ``auto`` (when asked, when
+    something was observed or queried, or when something failed),
+    ``requested``, ``always`` or ``never``.
+    """
+
+    name = "intent"
+
+    def __init__(self, *, world: Optional[Mapping[str, Sequence[str]]] = None, max_retries: int = 2,
+                 defaults: Optional[Mapping[str, Any]] = None, report: str = "auto", reobserve: bool = True,
+                 report_sentences: Sequence[str] = REPORT_SENTENCES) -> None:
+        if report not in REPORT_POLICIES:
+            raise ValueError(f"report must be one of {', '.join(REPORT_POLICIES)}, not {report!r}")
+        if max_retries < 0:
+            raise ValueError("max_retries must be >= 0")
+        self.world = {k: list(v) for k, v in (world or default_world()).items()}
+        self.max_retries = max_retries
+        self.defaults = {**DEFAULTS, **dict(defaults or {})}
+        self.report_policy = report
+        self.reobserve = reobserve
+        self.report_sentences = tuple(report_sentences)
+        self._matchers: dict[tuple[int, int, str], IntentMatcher] = {}
+        self.reset()
+
+    # -- matching ----------------------------------------------------------
+    def matcher(self, registry: "SkillRegistry", world: Optional[Mapping[str, Sequence[str]]] = None) -> IntentMatcher:
+        """The compiled matcher for this registry and world (cached)."""
+        w = {k: list(v) for k, v in (world or self.world).items()}
+        key = (id(registry), len(registry), repr(sorted(w.items())))
+        m = self._matchers.get(key)
+        if m is None:
+            m = IntentMatcher(registry, w, report_sentences=self.report_sentences)
+            if len(self._matchers) > 8:
+                self._matchers.clear()
+            self._matchers[key] = m
+        return m
+
+    def parse(self, request: str, registry: "SkillRegistry",
+              world: Optional[Mapping[str, Sequence[str]]] = None) -> Plan:
+        """Request -> plan (no execution, no state)."""
+        matcher = self.matcher(registry, world)
+        plan = Plan(request=request)
+        for seg in matcher.segment(split_atoms(request)):
+            if isinstance(seg, Unmatched):
+                plan.questions.append(Question(seg.text, seg.question))
+            elif seg.is_report:
+                plan.report_requested = True
+            else:
+                assert seg.skill is not None
+                bound = bind(seg, registry, matcher.fields[seg.skill.name], self.defaults)
+                if isinstance(bound, Question):
+                    plan.questions.append(bound)
+                else:
+                    plan.items.append(_record(bound))
+        if not plan.items and not plan.questions and not plan.report_requested:
+            plan.questions.append(Question(request, f"I did not understand \"{request}\". What should I do?"))
+        return plan
+
+    # -- the loop ----------------------------------------------------------
+    def reset(self) -> None:
+        self._plan: Optional[Plan] = None
+        self._request: Optional[str] = None
+        self._cursor = 0
+        self._awaiting: Optional[tuple[str, int]] = None  # ("call" | "reobserve" | "report", item index)
+        self._seen = 0  # len(history) when the awaited step was emitted
+        self._retry: Optional[int] = None  # item index to retry
+        self._reobserved = False
+        self._reported = False
+        self._location = ""
+        self._world: dict[str, list[str]] = {}
+        self._observations: list[Any] = []
+
+    @property
+    def plan(self) -> Optional[Plan]:
+        return self._plan
+
+    def next_step(self, context: "PlanningContext") -> PlannerStep:
+        if self._plan is None or context.request != self._request:
+            self.reset()
+            self._request = context.request
+            self._world = {k: list(v) for k, v in (context.world or self.world).items()}
+            self._plan = self.parse(context.request, context.registry, self._world)
+        plan = self._plan
+        if plan.questions:
+            reply = str(context.extra.get("user_reply") or "").strip()
+            if reply:
+                self._answer(reply, context)
+            if plan.questions:
+                return self._ask(plan.questions)
+        self._absorb(context)
+        return self._emit(context)
+
+    def _answer(self, reply: str, context: "PlanningContext") -> None:
+        """A user reply replaces the clauses that raised questions."""
+        assert self._plan is not None
+        extra = self.parse(reply, context.registry, self._world)
+        self._plan.items.extend(extra.items)
+        self._plan.report_requested |= extra.report_requested
+        self._plan.questions = extra.questions
+
+    def _ask(self, questions: list[Question]) -> PlannerStep:
+        text = " ".join(q.text for q in questions[:3])
+        return PlannerStep(
+            current_step_analysis=StepAnalysis(task_progress="nothing executed yet",
+                                               next_action_reasoning="the request has clauses I cannot map to a skill"),
+            next_step=None, needs_human_input=True, user_question=text)
+
+    def _absorb(self, context: "PlanningContext") -> None:
+        if self._awaiting is None:
+            return
+        kind, index = self._awaiting
+        self._awaiting = None
+        assert self._plan is not None
+        item = self._plan.items[index] if index < len(self._plan.items) else None
+        feedback: Optional[StepFeedback] = context.history[-1] if len(context.history) > self._seen else None
+        if kind == "report":
+            self._reported = True
+            return
+        if kind == "reobserve":
+            if feedback is not None and feedback.outcomes:
+                self._observations.append(feedback.outcomes[0])
+            return
+        assert item is not None
+        item.attempts += 1
+        if feedback is None:  # the loop gave no feedback: nothing verified
+            item.status = "unverified"
+            self._cursor = index + 1
+            return
+        outcome = feedback.outcomes[0] if feedback.outcomes else None
+        item.outcome = outcome
+        if feedback.ok and outcome is not None:
+            item.status = "done"
+            if ActionType(item.skill.action_type) is ActionType.ACT and "target_location" in item.call.parameters:
+                self._location = str(outcome.result.data.get("location") or item.call.parameters["target_location"])
+            self._cursor = index + 1
+            self._retry = None
+            return
+        code = outcome.result.code if outcome is not None else None
+        item.error = feedback.error or (outcome.result.message if outcome is not None else "") or (
+            code.value if code is not None else "failed")
+        if (is_physical(item.skill) and code in RETRYABLE and feedback.error is None
+                and item.attempts <= self.max_retries):
+            self._retry = index
+            self._reobserved = False
+            return
+        item.status = "failed"
+        self._retry = None
+        self._cursor = index + 1
+        if ActionType(item.skill.action_type) is ActionType.ACT:
+            self._skip_dependents(index)
+
+    def _skip_dependents(self, index: int) -> None:
+        """Observations right after a failed physical action would look at the wrong thing."""
+        assert self._plan is not None
+        failed = self._plan.items[index]
+        for later in self._plan.items[index + 1:]:
+            if ActionType(later.skill.action_type) is ActionType.ACT:
+                break
+            if ActionType(later.skill.action_type) is ActionType.SENSE and later.status == "pending":
+                later.status = "skipped"
+                later.reason = f"I could not {describe_call(failed.call)}"
+
+    def _emit(self, context: "PlanningContext") -> PlannerStep:
+        assert self._plan is not None
+        items = self._plan.items
+        if self._retry is not None:
+            item = items[self._retry]
+            observe = context.registry.find("get_observation")
+            if self.reobserve and not self._reobserved and observe is not None:
+                self._reobserved = True
+                return self._send(context, "reobserve", self._retry, self._observe_call(observe, item),
+                                  f"{item.skill.name} failed ({item.error}); observing before retry "
+                                  f"{item.attempts}/{self.max_retries}")
+            return self._send(context, "call", self._retry, item.call,
+                              f"retrying {describe_call(item.call)} (attempt {item.attempts + 1})")
+        while self._cursor < len(items) and items[self._cursor].status == "skipped":
+            self._cursor += 1
+        if self._cursor < len(items):
+            item = items[self._cursor]
+            item.location = self._location
+            return self._send(context, "call", self._cursor, item.call, f"clause \"{item.clause}\"")
+        if not self._reported and self._wants_report() and context.registry.find("speak") is not None:
+            known = {_norm(n) for e in self._world.get("objects", []) for n in names_of(e)}
+            message = compose_report(items, known)
+            speak = context.registry.get("speak")
+            call = SkillCall(action=speak.name, action_type=ActionType(speak.action_type),
+                             parameters={"message": message}, agent=speak.agent)
+            return self._send(context, "report", len(items), call, "report what was observed")
+        done = sum(i.status == "done" for i in items)
+        return PlannerStep(current_step_analysis=StepAnalysis(
+            task_progress=f"{done} of {len(items)} steps done", next_action_reasoning="task complete"),
+            next_step=None)
+
+    def _wants_report(self) -> bool:
+        assert self._plan is not None
+        if self.report_policy == "never":
+            return False
+        if self.report_policy == "always" or self._plan.report_requested:
+            return True
+        trouble = any(i.status in ("failed", "skipped", "unverified") for i in self._plan.items)
+        if self.report_policy == "requested":
+            return trouble
+        return trouble or any(is_informational(i.skill) for i in self._plan.items)
+
+    def _observe_call(self, observe: Any, item: ItemRecord) -> SkillCall:
+        params: dict[str, Any] = {}
+        fields = getattr(observe.Params, "model_fields", {})
+        if "target" in fields:
+            p = item.call.parameters
+            target = p.get("item_name") or p.get("target_location") or p.get("target") or p.get("device")
+            if target:
+                params["target"] = target
+        return SkillCall(action=observe.name, action_type=ActionType(observe.action_type), parameters=params,
+                         agent=observe.agent)
+
+    def _send(self, context: "PlanningContext", kind: str, index: int, call: SkillCall, why: str) -> PlannerStep:
+        self._awaiting = (kind, index)
+        self._seen = len(context.history)
+        sent = call.model_copy(update={"step_number": context.step_number, "location": self._location or ""})
+        assert self._plan is not None
+        done = [describe_call(i.call) for i in self._plan.items if i.status == "done"]
+        visual = next((o.state_update for o in reversed(self._observations) if getattr(o, "state_update", "")), "")
+        analysis = StepAnalysis(visual_state=visual,
+                                task_progress=("done: " + "; ".join(done)) if done else "nothing done yet",
+                                next_action_reasoning=why)
+        return PlannerStep(current_step_analysis=analysis, next_step=sent)
+
+
+def _record(bound: BoundIntent) -> ItemRecord:
+    return ItemRecord(clause=bound.clause, skill=bound.skill, call=bound.call, context=bound.context)
+
+
+def _norm(name: str) -> str:
+    from .report import _norm as norm
+
+    return norm(name)

@@ -1,0 +1,164 @@
+"""Prompts of the LLM/VLM planner, following the paper's appendix "Planner
+Prompts": an operating loop, the allowed actions, visual feedback rules and the
+exact JSON to return. Built from the skill registry, so the prompt is the
+action space."""
+
+from __future__ import annotations
+
+import json
+from typing import TYPE_CHECKING, Any, Sequence
+
+from ..actions import ActionType
+
+if TYPE_CHECKING:
+    from ..actions import StepFeedback
+    from ..skills import Skill, SkillRegistry
+    from .base import PlanningContext
+
+OPERATING_LOOP = """Operating loop:
+1. At task start you receive the user's request, the names the deployment knows and the relevant memory.
+2. On every planning step you may receive the current observation image.
+3. After each executed action you receive its result code and, for physical actions, post-action visual delta feedback comparing before/during/after images.
+4. Treat execution history as attempted commands, not guaranteed state changes.
+5. Update the world state from the current image and the visual delta feedback before choosing the next action.
+6. Return exactly one next step (or a list of independent calls that may run at the same time), or next_step: null when the task is complete."""
+
+VISUAL_RULES = """Visual feedback rules:
+- Use post-action visual delta feedback to infer what actually changed.
+- If visual feedback contradicts the requested action parameters, trust the observed visual changes.
+- If an object remains visible at the source after a manipulation attempt, it is still pending unless the visual delta says otherwise.
+- If the target visibly contains the moved object, treat that object as handled.
+- A result code other than OK means the action did not achieve its goal; retry, observe again, or report it.
+- Report to the user only what was observed or returned by tools, never what was merely intended."""
+
+ANSWER_RULES = """Answer rules:
+- Use only the allowed actions, with exactly the parameters listed for each.
+- Use the names the deployment knows for devices, places and objects.
+- If you cannot continue without the user, set needs_human_input to true, next_step to null and ask in user_question.
+- Reply with the JSON object only: no prose, no code fences."""
+
+
+def signature(skill: "Skill") -> str:
+    params = skill.parameters_schema().get("properties", {})
+    return f"{skill.name}({', '.join(params) if params else '{}'})"
+
+
+def describe_skill(skill: "Skill") -> str:
+    """One entry of the allowed-actions list: signature, type, description, parameter schema."""
+    schema = skill.parameters_schema()
+    props = schema.get("properties", {})
+    head = f"- {signature(skill)} [{ActionType(skill.action_type).value}]"
+    summary = " ".join(skill.summary().split())
+    lines = [head + (f": {summary}" if summary else "")]
+    if skill.aliases:
+        lines.append(f"  aliases: {', '.join(skill.aliases)}")
+    if props:
+        lines.append("  parameters: " + json.dumps(props, separators=(",", ":"), sort_keys=True))
+    return "\n".join(lines)
+
+
+def example_answer(registry: "SkillRegistry", agent: str) -> dict[str, Any]:
+    first = next(iter(registry), None)
+    action = first.name if first is not None else "speak"
+    action_type = ActionType(first.action_type).value if first is not None else "talk"
+    return {
+        "current_step_analysis": {
+            "visual_state": "Brief current visual state",
+            "task_progress": "What has been completed and what remains",
+            "next_action_reasoning": "Why the next action follows from the image and feedback",
+        },
+        "next_step": {
+            "step_number": 1,
+            "agent": agent or "robot",
+            "location": "current tracked location or unknown",
+            "action": action,
+            "action_type": action_type,
+            "parameters": {},
+        },
+        "needs_human_input": False,
+        "user_question": None,
+    }
+
+
+def system_prompt(registry: "SkillRegistry", *, title: str = "Embodied Agent Planner",
+                  role: str = "", agent: str = "", extra_rules: Sequence[str] = ()) -> str:
+    """The fixed part of the planner prompt for this action space."""
+    intro = role or ("You are the user-facing planner of an embodied agent that acts through web tools, "
+                     "smart-home devices and robots. You plan one action at a time from visual evidence "
+                     "and structured runtime feedback.")
+    parts = [f"# {title}", intro, OPERATING_LOOP, "Allowed actions:\n" + "\n".join(describe_skill(s) for s in registry),
+             VISUAL_RULES, ANSWER_RULES]
+    if extra_rules:
+        parts.append("Deployment rules:\n" + "\n".join(f"- {r}" for r in extra_rules))
+    parts.append("Return exactly one JSON object:\n" + json.dumps(example_answer(registry, agent), indent=2))
+    return "\n\n".join(parts)
+
+
+def describe_feedback(feedback: "StepFeedback") -> str:
+    """One history entry: what was attempted and what came back."""
+    if feedback.error:
+        return f"step {feedback.step_number}: not executed: {feedback.error}"
+    lines = []
+    for o in feedback.outcomes:
+        params = json.dumps(o.call.parameters, separators=(",", ":"), sort_keys=True, default=str)
+        line = f"step {feedback.step_number}: {o.call.action}({params}) -> {o.result.code.value}"
+        if o.result.message:
+            line += f": {o.result.message}"
+        if o.result.data:
+            line += " | data: " + json.dumps(o.result.data, separators=(",", ":"), default=str)[:600]
+        if o.state_update:
+            line += f" | visual delta: {o.state_update}"
+        lines.append(line)
+    return "\n".join(lines) or f"step {feedback.step_number}: no calls"
+
+
+def user_prompt(context: "PlanningContext", *, max_history: int = 20) -> str:
+    """The per-round part: request, known names, memory, history, last feedback."""
+    parts = [f"User request: {context.request}"]
+    if context.world:
+        known = "; ".join(f"{k}: {', '.join(map(str, v))}" for k, v in sorted(context.world.items()) if v)
+        if known:
+            parts.append(f"Known names: {known}")
+    if context.memory_context.strip():
+        parts.append("Memory:\n" + context.memory_context.strip())
+    history = context.history[-max_history:]
+    if history:
+        parts.append("Execution history (attempted commands, not guaranteed state changes):\n"
+                     + "\n".join(describe_feedback(f) for f in history))
+    else:
+        parts.append("Execution history: nothing executed yet.")
+    if context.observation is not None:
+        parts.append("The current observation image is attached.")
+    parts.append(f"Plan step {context.step_number}. Return the JSON object only.")
+    return "\n\n".join(parts)
+
+
+def step_schema(registry: "SkillRegistry") -> dict[str, Any]:
+    """JSON schema of one planner answer, for servers with schema-constrained decoding."""
+    call = {
+        "type": "object",
+        "properties": {
+            "step_number": {"type": "integer"},
+            "agent": {"type": "string"},
+            "location": {"type": "string"},
+            "action": {"type": "string", "enum": registry.names() or ["speak"]},
+            "action_type": {"type": "string", "enum": [a.value for a in ActionType]},
+            "parameters": {"type": "object"},
+        },
+        "required": ["step_number", "agent", "location", "action", "action_type", "parameters"],
+    }
+    analysis = {
+        "type": "object",
+        "properties": {k: {"type": "string"} for k in ("visual_state", "task_progress", "next_action_reasoning")},
+        "required": ["visual_state", "task_progress", "next_action_reasoning"],
+    }
+    return {
+        "type": "object",
+        "properties": {
+            "current_step_analysis": analysis,
+            "next_step": {"anyOf": [call, {"type": "array", "items": call, "minItems": 1}, {"type": "null"}]},
+            "needs_human_input": {"type": "boolean"},
+            "user_question": {"anyOf": [{"type": "string"}, {"type": "null"}]},
+        },
+        "required": ["current_step_analysis", "next_step", "needs_human_input", "user_question"],
+    }
