@@ -111,6 +111,12 @@ class DeviceDirectory:
                 return any(s is True for s in states)
             return live.last_availability is True
 
+    def availability_known(self, spec: DeviceSpec) -> bool:
+        """Whether any availability report has arrived for this device yet."""
+        with self.changed:
+            live = self._live.get(spec.uid) or LiveState()
+            return not spec.availability or bool(live.availability)
+
     def wait(self, predicate: Callable[[], bool], timeout: float) -> bool:
         with self.changed:
             return self.changed.wait_for(predicate, timeout=max(0.0, timeout))

@@ -26,6 +26,7 @@ if TYPE_CHECKING:
 log = logging.getLogger("omniact.iot_mqtt.hub")
 
 RESOURCE_KEY = "iot_mqtt.client"
+UNKNOWN_AVAILABILITY_WAIT = 1.0  # seconds
 
 
 @dataclass
@@ -50,6 +51,7 @@ class MqttHub:
         self._routes_lock = threading.Lock()
         self._sync_lock = threading.Lock()
         self._synced_connect = -1
+        self._synced_at = 0.0
         self.embedded: Optional["EmbeddedBroker"] = None
         self.rejected: dict[str, str] = {}  # discovery topic -> why it was not usable
         self._conn: Optional[MqttConnection] = None
@@ -140,7 +142,12 @@ class MqttHub:
                     if not self._conn.barrier(deadline - time.monotonic()):
                         return self.last_error() or "broker did not answer in time"
                 self._synced_connect = connect_no
+                self._synced_at = time.monotonic()
         return None
+
+    def settling(self, window: float = 2.0) -> bool:
+        """True shortly after a (re)connect, while late announcements may still come."""
+        return time.monotonic() - self._synced_at < window
 
     def devices(self, kind: Optional[str] = None) -> list[DeviceSpec]:
         return self.directory.devices(kind)
@@ -213,8 +220,12 @@ class MqttHub:
 
         if not self.connected:
             return done(ResultCode.UNAVAILABLE, f"MQTT broker unavailable: {self.last_error()}")
+        if not directory.availability_known(spec):
+            # Retained availability can trail the discovery sync on some brokers (amqtt).
+            directory.wait(lambda: directory.availability_known(spec), min(timeout, UNKNOWN_AVAILABILITY_WAIT))
         if not directory.is_available(spec):
-            return done(ResultCode.UNAVAILABLE, f"{spec.name} is offline (its availability topic says so)")
+            why = "its availability topic says so" if directory.availability_known(spec) else "no availability report"
+            return done(ResultCode.UNAVAILABLE, f"{spec.name} is offline ({why})")
         _, seq0 = directory.snapshot(spec.uid)
         assert self._conn is not None
         for topic, payload in publishes:

@@ -178,10 +178,15 @@ class SimulatedDevice:
         self.online = False
         if client is None:
             return
-        client.loop_stop()
         sock = client.socket()
-        if sock is not None:
-            sock.close()
+        if sock is not None:  # shut the TCP stream first: the broker sees EOF at once
+            import socket
+
+            try:
+                sock.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+        client.loop_stop()  # and no reconnect: _thread_terminate stops paho's retry loop
 
     def go_online(self, url: str, **kwargs: Any) -> None:
         self.connect(url, **kwargs)

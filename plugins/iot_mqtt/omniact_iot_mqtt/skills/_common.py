@@ -37,7 +37,14 @@ class MqttSkill(Skill):
         if err:
             return SkillResult.failure(ResultCode.UNAVAILABLE, err, broker=hub.url)
         try:
-            return self.run(params, ctx, hub, _budget(s.command_timeout, ctx))
+            try:
+                return self.run(params, ctx, hub, _budget(s.command_timeout, ctx))
+            except UnknownDevice:
+                # Right after connecting, some brokers (amqtt) still trickle retained announcements.
+                if not hub.settling():
+                    raise
+                hub.directory.wait(lambda: False, 0.3)
+                return self.run(params, ctx, hub, _budget(s.command_timeout, ctx))
         except Refused as exc:
             return SkillResult.failure(exc.code, exc.message, **exc.data)
         except UnknownDevice as exc:
