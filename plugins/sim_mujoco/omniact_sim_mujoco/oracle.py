@@ -1,0 +1,89 @@
+"""The evaluation-only oracle: true world state read straight from the
+simulator. Benchmarks and tests score outcomes with it; monitors and planners
+must never see it (they get camera frames and result codes)."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Optional
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from .perturb import PerturbationEvent
+
+if TYPE_CHECKING:
+    from .world import SimWorld
+
+__all__ = ["BaseTruth", "GripperTruth", "ObjectTruth", "OracleState", "read_oracle"]
+
+
+class ObjectTruth(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    kind: str
+    position: tuple[float, float, float]
+    location: str = Field(description="container / furniture / place it is in or on, 'held', 'floor' or 'removed'")
+    held: bool = False
+
+
+class GripperTruth(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    width: float
+    holding: Optional[str] = None
+
+
+class BaseTruth(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    x: float
+    y: float
+    theta: float
+    room: Optional[str] = None
+    place: Optional[str] = None
+    status: str = "idle"
+
+
+class OracleState(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    scene: str
+    sim_time: float
+    objects: dict[str, ObjectTruth]
+    gripper: Optional[GripperTruth] = None
+    base: Optional[BaseTruth] = None
+    perturbations: list[PerturbationEvent] = Field(default_factory=list)
+
+    def location(self, name: str) -> str:
+        return self.objects[name].location
+
+
+def read_oracle(world: "SimWorld") -> OracleState:
+    gripper = None
+    base = None
+    held = None
+    if world.kind == "tabletop":
+        from .tabletop import container_of
+
+        held = world.gripper.held_object()
+        gripper = GripperTruth(width=round(world.gripper.ctl.width, 5), holding=held)
+        where = {n: container_of(world, n) for n in world.object_names()}
+    else:
+        from .home import base_truth, support_of
+
+        where = {n: support_of(world, n) for n in world.object_names()}
+        base = base_truth(world)
+    objects: dict[str, ObjectTruth] = {}
+    for spec in world.scene.objects:
+        pos, _ = world.object_pose(spec.name)
+        is_held = held == spec.name and float(pos[2]) > 0.005 + _rest_z(world, spec.name)
+        objects[spec.name] = ObjectTruth(kind=spec.kind, position=tuple(round(float(v), 4) for v in pos),
+                                         location="held" if is_held else where[spec.name], held=is_held)
+    return OracleState(scene=world.kind, sim_time=round(world.time, 4), objects=objects, gripper=gripper, base=base,
+                       perturbations=list(world.perturbations.events))
+
+
+def _rest_z(world: "SimWorld", name: str) -> float:
+    spec = next(o for o in world.scene.objects if o.name == name)
+    g = spec.geometry
+    return g.half_height if not math.isnan(g.half_height) else 0.0

@@ -1,0 +1,152 @@
+"""The tabletop rig: arm and gripper controllers plus the geometric queries
+(which container an object is in, what the fingers hold) that the oracle and
+the scripted expert use."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Optional, Sequence
+
+from .controllers import ArmController, GripperController, joint_trajectory
+from .kinematics import ArmKinematics, IKError, rotation_error
+from .mjcf_tabletop import PARKING as PARKING_XY
+from .mjcf_ur5e import FINGER_STROKE, HOME_JOINTS, JOINT_LIMITS, JOINTS
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from .scene import ContainerSpec, TabletopScene
+    from .world import SimWorld
+
+
+class ArmRig:
+    """Commands for the simulated arm (called by the HAL driver under the world lock)."""
+
+    def __init__(self, world: "SimWorld") -> None:
+        self.world = world
+        self.ctl = ArmController(world.model, world.data, JOINTS)
+        self.kin = ArmKinematics(world.model, JOINTS, "tcp", JOINT_LIMITS)
+
+    def reset(self, q: Sequence[float] = HOME_JOINTS) -> None:
+        d, m = self.world.data, self.world.model
+        d.qpos[self.ctl.qadr] = q
+        d.qvel[self.ctl.dadr] = 0.0
+        self.ctl.hold(q)
+
+    def move_joints(self, q: Sequence[float], speed: float) -> None:
+        import numpy as np
+
+        with self.world.lock:
+            q0 = self.ctl.q
+            times, knots = joint_trajectory(q0, np.asarray(q, dtype=float), speed)
+            self.ctl.follow(self.world.time, times, knots)
+
+    def move_linear(self, pos: Sequence[float], rot: "np.ndarray", speed: float, max_joint_speed: float) -> None:
+        """Straight-line TCP path (slerped orientation), IK at 5 mm steps; raises IKError."""
+        import numpy as np
+
+        from .kinematics import mat_to_rotvec, rotvec_to_mat
+
+        with self.world.lock:
+            q = self.ctl.q
+            p0, r0 = self.kin.fk(q)
+        p1 = np.asarray(pos, dtype=float)
+        dist = float(np.linalg.norm(p1 - p0))
+        ang = float(np.linalg.norm(rotation_error(rot, r0)))
+        n = max(2, int(math.ceil(max(dist / 0.005, ang / 0.03))) + 1)
+        rv = np.array(mat_to_rotvec(rot @ r0.T))
+        knots = [q]
+        for i in range(1, n):
+            s = i / (n - 1)
+            s = 3 * s**2 - 2 * s**3
+            q = self.kin.ik(p0 + s * (p1 - p0), rotvec_to_mat(*(s * rv)) @ r0, q)
+            knots.append(q)
+        arr = np.array(knots)
+        # Time so the TCP peaks at `speed` and no joint exceeds its limit.
+        duration = max(1.5 * dist / speed, 1.5 * ang / 0.5, 0.05)
+        dq = float(np.max(np.abs(np.diff(arr, axis=0)).sum(axis=0)))
+        duration = max(duration, 1.5 * dq / max_joint_speed)
+        times = list(np.linspace(0.0, duration, n))
+        # The smoothstep is in the knot spacing, so time them uniformly.
+        with self.world.lock:
+            self.ctl.follow(self.world.time, times, arr)
+
+    def stop(self) -> None:
+        with self.world.lock:
+            self.ctl.stop(self.world.time)
+
+
+class GripperRig:
+    def __init__(self, world: "SimWorld") -> None:
+        self.world = world
+        self.ctl = GripperController(world.model, world.data, FINGER_STROKE)
+        m = world.model
+        self.pads = {m.geom(f"finger_{s}/pad").id for s in ("left", "right")}
+        self.pad_left = m.geom("finger_left/pad").id
+        self.pad_right = m.geom("finger_right/pad").id
+
+    def reset(self) -> None:
+        d = self.world.data
+        for j in self.ctl.joints:
+            d.qpos[j.qposadr[0]] = FINGER_STROKE
+        for a in self.ctl.acts:
+            d.ctrl[a] = FINGER_STROKE
+
+    def command(self, width: float, force: float) -> None:
+        with self.world.lock:
+            self.ctl.command(width, force, self.world.time)
+
+    def stop(self) -> None:
+        with self.world.lock:
+            self.ctl.stop(self.world.time)
+
+    def held_object(self) -> Optional[str]:
+        """The object touched by both finger pads, if any (true state)."""
+        w, m, d = self.world, self.world.model, self.world.data
+        left: set[str] = set()
+        right: set[str] = set()
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for pad, other in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if pad in (self.pad_left, self.pad_right):
+                    name = w.object_of_body(int(m.geom_bodyid[other]))
+                    if name:
+                        (left if pad == self.pad_left else right).add(name)
+        both = sorted(left & right)
+        return both[0] if both else None
+
+
+def attach_tabletop(world: "SimWorld") -> None:
+    world.arm = ArmRig(world)
+    world.gripper = GripperRig(world)
+    world.arm.reset()
+    world.gripper.reset()
+    world.controllers.extend([world.arm.ctl, world.gripper.ctl])
+
+
+def container_of(world: "SimWorld", name: str) -> str:
+    """Where object ``name`` is: a container name, ``table``, ``held``, ``floor`` or ``removed``."""
+    scene: "TabletopScene" = world.scene  # type: ignore[assignment]
+    pos, _ = world.object_pose(name)
+    x, y, z = (float(v) for v in pos)
+    if math.hypot(x - PARKING_XY[0], y - PARKING_XY[1]) < 1.0:
+        return "removed"
+    if z < -0.3:
+        return "floor"
+    for c in scene.containers:
+        if c.kind == "area":
+            continue
+        if c.contains_xy(x, y, margin=0.005) and z < c.floor + c.wall + 0.12:
+            return c.name
+    if abs(x - scene.table_center[0]) <= scene.table_half[0] and abs(y - scene.table_center[1]) <= scene.table_half[1] \
+            and z > -0.05:
+        area = next((c for c in scene.containers if c.kind == "area" and c.contains_xy(x, y, 0.02)), None)
+        return area.name if area is not None else "table"
+    return "floor"
+
+
+def rest_height(world: "SimWorld", container: "ContainerSpec") -> float:
+    return container.floor if container.kind != "area" else 0.0
+
+
+__all__ = ["ArmRig", "GripperRig", "IKError", "attach_tabletop", "container_of", "rest_height"]
