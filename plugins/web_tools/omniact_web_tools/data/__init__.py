@@ -1,0 +1,1 @@
+"""Offline data sets (JSON) read by the offline providers."""

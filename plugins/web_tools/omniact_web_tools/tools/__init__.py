@@ -1,0 +1,1 @@
+"""One module per tool; each module is one ``omniact`` entry point and registers exactly one skill."""

@@ -1,0 +1,178 @@
+"""``calendar_events(start, end)``: events in a time window, from an iCalendar
+(ICS) URL (a CalDAV server's export, Nextcloud, Google's secret address), or
+offline data."""
+
+from __future__ import annotations
+
+from datetime import datetime, time, timedelta, tzinfo
+from typing import Any, Callable, Optional
+
+from pydantic import Field, field_validator
+
+from omniact_sdk.actions import ResultCode
+from omniact_sdk.plugins import hookimpl
+from omniact_sdk.skills import Skill, SkillParams
+
+from ..base import ResultModel, ToolEnv, WebTool
+from ..errors import ToolError
+from ..ics import CalendarEvent, IcsError, events_between
+from ..settings import ToolSettings
+
+MAX_SPAN = timedelta(days=62)
+_WORDS = {"now": 0, "today": 0, "tomorrow": 1, "yesterday": -1}
+
+
+class Params(SkillParams):
+    start: Optional[str] = Field(default=None, max_length=40,
+                                 description="ISO date or date-time, or today/tomorrow/now; empty: now.")
+    end: Optional[str] = Field(default=None, max_length=40,
+                               description="ISO date (inclusive) or date-time, or today/tomorrow; empty: end of start's day.")
+
+    @field_validator("start", "end")
+    @classmethod
+    def _readable(cls, value: Optional[str]) -> Optional[str]:
+        if value is None or not value.strip():
+            return None
+        text = value.strip()
+        if text.lower() in _WORDS:
+            return text.lower()
+        try:
+            datetime.fromisoformat(text)
+        except ValueError:
+            raise ValueError("use an ISO date (2026-05-01), date-time (2026-05-01T09:00) or today/tomorrow/now") from None
+        return text
+
+
+class Event(ResultModel):
+    summary: str
+    start: str
+    end: str
+    all_day: bool
+    location: Optional[str]
+
+
+class Result(ResultModel):
+    start: str
+    end: str
+    events: list[Event]
+
+
+class Settings(ToolSettings):
+    max_events: int = Field(default=50, ge=1, le=500)
+
+
+def resolve(text: Optional[str], now: datetime, tz: tzinfo) -> tuple[datetime, bool]:
+    """An aware moment and whether it named a whole day."""
+    if text is None or text == "now":
+        return now, False
+    if text in _WORDS:
+        day = now.date() + timedelta(days=_WORDS[text])
+        return datetime.combine(day, time(0), tzinfo=tz), True
+    value = datetime.fromisoformat(text)
+    whole_day = len(text) == 10
+    return (value if value.tzinfo is not None else value.replace(tzinfo=tz)), whole_day
+
+
+def window(params: Params, now: datetime, tz: tzinfo) -> tuple[datetime, datetime]:
+    start, start_day = resolve(params.start, now, tz)
+    if params.end is None:
+        day_start = datetime.combine(start.date(), time(0), tzinfo=start.tzinfo)
+        end = day_start + timedelta(days=1)
+    else:
+        end, end_day = resolve(params.end, now, tz)
+        if end_day:
+            end += timedelta(days=1)  # an end date includes that whole day
+    if end <= start:
+        raise ToolError(ResultCode.INVALID, f"end ({end.isoformat()}) is not after start ({start.isoformat()})",
+                        reason="bad_window")
+    if end - start > MAX_SPAN:
+        raise ToolError(ResultCode.INVALID, f"the window is longer than {MAX_SPAN.days} days; ask for a shorter one",
+                        reason="bad_window")
+    return start, end
+
+
+def _event(e: CalendarEvent) -> Event:
+    if e.all_day:
+        return Event(summary=e.summary, start=e.start.date().isoformat(), end=e.end.date().isoformat(),
+                     all_day=True, location=e.location)
+    return Event(summary=e.summary, start=e.start.isoformat(timespec="minutes"),
+                 end=e.end.isoformat(timespec="minutes"), all_day=False, location=e.location)
+
+
+class CalendarEvents(WebTool):
+    """List calendar events between two times (default: the rest of today)."""
+
+    name = "calendar_events"
+    Params = Params
+    Result = Result
+    Settings = Settings
+    service = "ics"
+    sentences = (
+        "what is on my (calendar|schedule|agenda) [today]|start=now",
+        "what is on my (calendar|schedule|agenda) tomorrow|start=tomorrow",
+        "(what do i have|do i have anything) [planned] today|start=now",
+        "(what do i have|do i have anything) [planned] tomorrow|start=tomorrow",
+        "(show|list|read) [my] (events|appointments) (from|between) {start} (to|and|until) {end}",
+        "(show|list|read) [my] (events|appointments) (on|for) {start}",
+    )
+
+    def online(self, params: Params, env: ToolEnv) -> Result:
+        s: Settings = env.settings  # type: ignore[assignment]
+        tz = env.tz()
+        start, end = window(params, env.now(), tz)
+        key = env.api_key()
+        headers = {"Accept": "text/calendar, */*;q=0.5"}
+        if key:
+            headers["Authorization"] = f"Bearer {key}"
+        resp = env.http().get(env.url(), headers=headers)
+        try:
+            found = events_between(resp.text(), start, end, tz)
+        except IcsError as exc:
+            raise ToolError(ResultCode.FAILED, f"{resp.url} is not a usable calendar: {exc}", reason="bad_body") from None
+        return Result(start=start.isoformat(timespec="minutes"), end=end.isoformat(timespec="minutes"),
+                      events=[_event(e) for e in found[: s.max_events]])
+
+    def offline(self, params: Params, env: ToolEnv) -> Result:
+        s: Settings = env.settings  # type: ignore[assignment]
+        tz = env.tz()
+        start, end = window(params, env.now(), tz)
+        found = offline_events(env.data("calendar"), start, end, tz)
+        return Result(start=start.isoformat(timespec="minutes"), end=end.isoformat(timespec="minutes"),
+                      events=[_event(e) for e in found[: s.max_events]])
+
+    def describe(self, result: Result) -> str:
+        if not result.events:
+            return f"no events between {result.start} and {result.end}"
+        listed = "; ".join(f"{e.start[11:16] or e.start} {e.summary}" if not e.all_day else f"{e.start} {e.summary}"
+                           for e in result.events[:8])
+        return f"{len(result.events)} event(s): {listed}"
+
+
+def offline_events(data: dict[str, Any], start: datetime, end: datetime, tz: tzinfo) -> list[CalendarEvent]:
+    """Weekly templates expanded over the window, plus dated one-off events."""
+    out: list[CalendarEvent] = []
+    day = start.astimezone(tz).date() - timedelta(days=1)
+    last = end.astimezone(tz).date()
+    while day <= last:
+        for r in data.get("recurring", []):
+            if day.weekday() in r["weekdays"]:
+                hh, mm = (int(x) for x in r["time"].split(":"))
+                s = datetime.combine(day, time(hh, mm), tzinfo=tz)
+                out.append(CalendarEvent(r["summary"], s, s + timedelta(minutes=r["duration_min"]), False,
+                                         r.get("location")))
+        day += timedelta(days=1)
+    for e in data.get("events", []):
+        all_day = len(e["start"]) == 10
+        s = datetime.fromisoformat(e["start"])
+        f = datetime.fromisoformat(e["end"])
+        s = s if s.tzinfo else s.replace(tzinfo=tz)
+        f = f if f.tzinfo else f.replace(tzinfo=tz)
+        out.append(CalendarEvent(e["summary"], s, f, all_day, e.get("location")))
+    hits = [e for e in out if e.start < end and e.end > start]
+    hits.sort(key=lambda e: (e.start, e.summary))
+    return hits
+
+
+@hookimpl
+def omniact_register_skills(register: Callable[[Skill], Any]) -> None:
+    register(CalendarEvents())
