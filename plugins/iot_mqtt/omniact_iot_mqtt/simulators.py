@@ -44,6 +44,7 @@ class SimulatedDevice:
     """Base: connection, availability, retained state, fault injection."""
 
     component = ""
+    state_qos = 0
 
     def __init__(self, name: str, *, object_id: Optional[str] = None) -> None:
         self.name = name
@@ -169,7 +170,10 @@ class SimulatedDevice:
             if fault == "corrupt":
                 self.corrupt()
             payload = self.state_payload()
-        client.publish(self.state_topic, payload, qos=1, retain=True)
+        # QoS 0 as Zigbee2MQTT and Tasmota send state; a QoS 1 echo makes the broker
+        # PUBACK the device, and Nagle then holds the next command ~40 ms on brokers
+        # without set_tcp_nodelay.
+        client.publish(self.state_topic, payload, qos=self.state_qos, retain=True)
 
     def go_offline(self) -> None:
         """Drop off the network without saying goodbye: the broker publishes

@@ -1,0 +1,95 @@
+"""Pure functions: settings, discovery parsing, command planning."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from omniact_iot_mqtt.devices import Availability, template_key
+from omniact_iot_mqtt.discovery import UnsupportedDevice, expand, from_homeassistant, from_zigbee2mqtt
+from omniact_iot_mqtt.settings import MqttSettings, load_settings, parse_url
+from omniact_iot_mqtt.skills.home_mode import option_key
+from omniact_iot_mqtt.skills.light import LightParams, plan_light
+from omniact_sdk.errors import ConfigError
+
+
+def test_broker_urls():
+    a = parse_url("mqtts://bob:s%40cret@broker.lan")
+    assert (a.host, a.port, a.tls, a.username, a.password) == ("broker.lan", 8883, True, "bob", "s@cret")
+    assert parse_url("mqtt://127.0.0.1").port == 1883
+    with pytest.raises(ValueError, match="mqtt:// or mqtts://"):
+        parse_url("http://x:1883")
+    with pytest.raises(ConfigError, match="settings.mqtt.url"):
+        load_settings({"mqtt": {"url": "ftp://x"}})
+    with pytest.raises(ConfigError, match="unknown key"):
+        load_settings({"mqtt": {"urll": "mqtt://x"}})
+
+
+def test_password_from_environment(monkeypatch):
+    s = MqttSettings(url="mqtt://x", username="u", password_env="OMNIACT_TEST_MQTT_PW")
+    with pytest.raises(ValueError, match="OMNIACT_TEST_MQTT_PW"):
+        s.resolved_password()
+    monkeypatch.setenv("OMNIACT_TEST_MQTT_PW", "hunter2")
+    assert s.resolved_password() == "hunter2"
+
+
+def test_templates():
+    assert template_key("{{ value_json.mode }}") == "mode"
+    assert template_key("{{value_json['fan mode']}}") == "fan mode"
+    assert template_key(None) is None
+    with pytest.raises(ValueError, match="unsupported template"):
+        template_key("{{ value_json.t | float * 2 }}")
+
+
+def test_abbreviations_and_base_topic():
+    cfg = expand({"~": "dev/1", "cmd_t": "~/set", "stat_t": "state/~", "avty": [{"t": "~/lwt"}], "dev": {"ids": ["a"]}})
+    assert cfg["command_topic"] == "dev/1/set" and cfg["state_topic"] == "state/dev/1"
+    assert cfg["availability"][0]["topic"] == "dev/1/lwt" and cfg["device"]["identifiers"] == ["a"]
+
+
+def test_friendly_names_follow_home_assistant():
+    payload = json.dumps({"name": "Target Temperature", "cmd_t": "w/set", "ops": ["a", "b"],
+                          "dev": {"name": "Water Heater", "ids": ["w"]}}).encode()
+    spec = from_homeassistant("homeassistant/select/wh/config", payload, "homeassistant")
+    assert spec is not None and spec.name == "Water Heater Target Temperature"
+    assert "Water Heater" in spec.aliases and spec.uid == "select.wh"
+    assert from_homeassistant("homeassistant/sensor/x/config", b"{}", "homeassistant") is None
+    with pytest.raises(UnsupportedDevice, match="options"):
+        from_homeassistant("homeassistant/select/y/config", b'{"cmd_t": "y"}', "homeassistant")
+
+
+def test_zigbee2mqtt_device_list():
+    devices = [{"friendly_name": "Coordinator", "type": "Coordinator"},
+               {"friendly_name": "hall/bulb", "ieee_address": "0x1",
+                "definition": {"exposes": [{"type": "light", "features": [
+                    {"property": "state"}, {"property": "brightness", "value_max": 254}]}]}},
+               {"friendly_name": "plug", "definition": {"exposes": [{"type": "switch"}]}}]
+    [light] = from_zigbee2mqtt(json.dumps(devices).encode(), "z2m")
+    assert (light.command_topic, light.capabilities["brightness_scale"]) == ("z2m/hall/bulb/set", 254)
+    assert list(light.state_fields) == ["z2m/hall/bulb"]
+    avail = light.availability[0]
+    assert avail.parse(b'{"state":"online"}') is True and avail.parse(b"offline") is False
+
+
+def test_availability_payloads():
+    a = Availability("t", "up", "down")
+    assert (a.parse(b"up"), a.parse(b"down"), a.parse(b"??")) == (True, False, None)
+
+
+def test_light_plans_in_device_units():
+    spec = from_zigbee2mqtt(json.dumps([{"friendly_name": "b", "definition": {"exposes": [
+        {"type": "light", "features": [{"property": "brightness", "value_max": 254}]}]}}]).encode(), "z")[0]
+    cmd, expect = plan_light(spec, LightParams(device="b", action="on", brightness=80), {})
+    assert cmd == {"state": "ON", "brightness": 203} == expect
+    cmd, _ = plan_light(spec, LightParams(device="b", action="brighten"), {"state": "ON", "brightness": 254})
+    assert cmd["brightness"] == 254  # capped at 100 %
+    cmd, _ = plan_light(spec, LightParams(device="b", action="dim", brightness=90), {"state": "ON", "brightness": 127})
+    assert cmd["brightness"] == 3  # 1 %: dimming never switches off
+    assert plan_light(spec, LightParams(device="b", action="on", brightness=0), {})[0] == {"state": "OFF"}
+    assert plan_light(spec, LightParams(device="b", action="toggle"), {"state": "ON"})[0] == {"state": "OFF"}
+
+
+def test_option_labels():
+    assert option_key("55 °C") == option_key("55°C") == option_key("55 degrees") == option_key("55C") == "55"
+    assert option_key("Sleep") == "sleep"
