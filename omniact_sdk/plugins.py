@@ -39,7 +39,7 @@ ENV_STRICT = "OMNIACT_STRICT_PLUGINS"
 hookimpl = pluggy.HookimplMarker("omniact")
 log = logging.getLogger("omniact.plugins")
 
-_BUILTINS = ("omniact_sdk.builtin",)
+_BUILTINS = ("omniact_sdk.builtin", "omniact_sdk.memory.plugin", "omniact_sdk.planners.plugin")
 
 
 def _truthy(value: Optional[str]) -> bool:
@@ -91,9 +91,11 @@ class PluginHost:
         self._records: dict[str, PluginRecord] = {}
         self._loaded = False
         if builtins:
-            for modname in _BUILTINS:
+            for i, modname in enumerate(_BUILTINS):
                 module = __import__(modname, fromlist=["_"])
-                self._register(module, PluginRecord(name="core", distribution="omniact-sdk",
+                # the first built-in is "core"; later ones are named after their subpackage
+                name = "core" if i == 0 else "core." + modname.split(".")[1]
+                self._register(module, PluginRecord(name=name, distribution="omniact-sdk",
                                                     version=_version("omniact-sdk"), entry_point=modname,
                                                     status="builtin"))
 

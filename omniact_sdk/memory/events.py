@@ -28,7 +28,9 @@ _SENTENCE = re.compile(r"(?<=[.!?])\s+")
 PREFERENCE_CUE = re.compile(
     r"\b(allerg\w*|never|always|avoid|must(?:n't| not)?|can't|cannot|can not|don't|do not|"
     r"prefer\w*|hate|dislike|favou?rite|no more|from now on|remember|keep in mind|make sure|"
-    r"only\b|instead|rather|wheelchair|diabet\w*|vegetarian|vegan|gluten|lactose|sugar-free)",
+    r"only\b|instead|rather|wheelchair|diabet\w*|vegetarian|vegan|gluten|lactose|sugar-free|"
+    # first-person wants and needs ("I'd love something flavored", "lately I want ...")
+    r"like|likes|love|loves|want|wants|need|needs|craving|miss|misses|lately|these days|fine with|bored of)\b",
     re.IGNORECASE,
 )
 

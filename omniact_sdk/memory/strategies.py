@@ -69,8 +69,10 @@ def _lines_context(view: MemoryView, name: str, title: str, records: Sequence[Ev
         return MemoryContext(text="", tokens=0, strategy=name, budget_tokens=budget)
     lines = [r.brief if brief else r.text for r in records]
     text = title + "\n" + "\n".join(lines)
-    # The default counter is additive over lines; a real tokenizer is asked once.
-    tokens = view.counter.count(text)
+    if getattr(view.counter, "additive", False):  # sum the cached per-line counts
+        tokens = view.counter.count(title) + sum(r.brief_tokens if brief else r.tokens for r in records)
+    else:  # a real tokenizer is asked once
+        tokens = view.counter.count(text)
     ids = tuple(f"event:{r.id}" for r in records)
     return MemoryContext(text=text, tokens=tokens, strategy=name, budget_tokens=budget,
                          sections={"history": Section("history", text, tokens, ids)}, included_ids=ids)

@@ -40,6 +40,8 @@ class EstimatingTokenCounter:
             raise ValueError("chars_per_token must be at least 1")
         self.chars_per_token = chars_per_token
         self.name = f"estimate-v1/{chars_per_token}"
+        #: count(a + "\n" + b) == count(a) + count(b): callers may add cached counts
+        self.additive = True
 
     def count(self, text: str) -> int:
         if not text:
