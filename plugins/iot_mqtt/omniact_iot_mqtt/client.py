@@ -170,8 +170,9 @@ class MqttConnection:
             self._on_change()
 
     def _handle_disconnect(self, _client: Any, _userdata: Any, _flags: Any, reason_code: Any, _props: Any) -> None:
+        was_connected = self._connected.is_set()
         self._connected.clear()
-        if not self._closed:
+        if was_connected and not self._closed:  # else keep the refusal reason
             self.last_error = f"lost the connection to broker {self.address.url} ({reason_code}); reconnecting"
             log.warning(self.last_error)
         if self._on_change is not None:
