@@ -337,7 +337,7 @@ class SafeHttpClient:
             while not resp.isclosed():  # it closes itself (and the socket) after the last byte
                 self._check_cancel()
                 arm()
-                chunk = resp.read(_CHUNK)
+                chunk = resp.read1(_CHUNK)  # returns what one chunk holds, so the budget is re-checked often
                 if not chunk:
                     break
                 size += len(chunk)

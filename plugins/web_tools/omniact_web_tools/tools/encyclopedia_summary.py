@@ -56,9 +56,10 @@ class EncyclopediaSummary(WebTool):
     Settings = Settings
     service = "wikipedia"
     sentences = (
-        "(what is|what are|who is|who was) [a|an|the] {title}",
-        "tell me about [the] {title}",
+        "(what is|what are|who is|who was) [a|an|the] {title} (according to|on|in) (wikipedia|the encyclopedia)",
         "(look up|summarize) {title} (on wikipedia|in the encyclopedia)",
+        "(give|read) me [a|the] [wikipedia|encyclopedia] summary (of|about) [the] {title}",
+        "tell me about [the] {title} from (wikipedia|the encyclopedia)",
     )
 
     def online(self, params: Params, env: ToolEnv) -> Result:

@@ -59,9 +59,9 @@ class Geocode(WebTool):
     Settings = Settings
     service = "nominatim"
     sentences = (
-        "where is {query}",
-        "(find|locate|geocode) {query} [on the map]",
-        "(what are|get) the coordinates of {query}",
+        "(where is|find|locate|show me) {query} on the map",
+        "geocode {query}",
+        "(what are|get|find) the coordinates (of|for) {query}",
     )
 
     def online(self, params: Params, env: ToolEnv) -> Result:

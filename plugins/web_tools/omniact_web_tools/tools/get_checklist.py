@@ -72,7 +72,6 @@ class GetChecklist(WebTool):
         "(get|show|read|open) [me] [the] {name} checklist",
         "(get|show|read|open) [me] [the] checklist (for|of) {name}",
         "what are the [simple] steps (for|of|to) {name}",
-        "how do i {name}",
     )
 
     def online(self, params: Params, env: ToolEnv) -> Result:

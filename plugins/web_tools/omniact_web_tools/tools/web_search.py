@@ -90,7 +90,7 @@ class WebSearch(WebTool):
         "(search|look up|google) [the web|online|the internet] for {query}",
         "(search|look up|google) {query} (online|on the web|on the internet)",
         "search {url} for {query}",
-        "find [out] [on the web] {query}",
+        "find {query} (online|on the web|on the internet)",
     )
 
     def online(self, params: Params, env: ToolEnv) -> Result:
