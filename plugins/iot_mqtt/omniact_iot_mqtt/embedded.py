@@ -60,6 +60,12 @@ class EmbeddedBroker:
                 return
             self._started.set()
             loop.run_forever()
+            # amqtt leaves background tasks behind; finish them before closing the loop
+            pending = asyncio.all_tasks(loop)
+            for task in pending:
+                task.cancel()
+            loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
+            loop.run_until_complete(loop.shutdown_asyncgens())
             loop.close()
 
         self._thread = threading.Thread(target=serve, name="omniact-embedded-broker", daemon=True)
