@@ -18,8 +18,9 @@ def test_l3_rain_question_gets_a_yes_or_no(call) -> None:
     assert r.code is ResultCode.OK and r.data["provider"] == "offline"
     d = r.data
     assert d["location"] == "Berlin" and d["date"] == "2026-12-13"
-    assert isinstance(d["will_rain"], bool) and 0 <= d["precipitation_probability"] <= 100
-    assert d["answer"].startswith("Yes, rain is likely" if d["will_rain"] else "No, rain is unlikely")
+    # Deterministic for the date: this Berlin December morning is a snowy one.
+    assert (d["will_rain"], d["precipitation_probability"], d["summary"]) == (True, 92, "snow")
+    assert d["answer"] == "Yes, snow is likely in Berlin today (92% chance of precipitation): snow."
     assert d["current_temperature_c"] is not None
     again = call("query_weather_api", {"location": "home", "query": "rain today?"})
     assert again.data == d  # deterministic for a given date

@@ -161,3 +161,19 @@ def test_inline_secret_is_never_shown(call) -> None:
              {"home_state": {"provider": "http", "base_url": "http://127.0.0.1:9", "api_key": "hunter2-secret",
                              "retries": 0}})
     assert r.code is ResultCode.UNAVAILABLE and "hunter2" not in r.model_dump_json()
+
+
+def test_docs_cover_every_tool_its_signature_and_settings(registry) -> None:
+    """docs/web_tools.md cannot drift: each tool's heading shows its real
+    parameters and its section names every tool-specific setting."""
+    from omniact_web_tools.settings import ToolSettings
+
+    doc = (Path(__file__).resolve().parents[3] / "docs" / "web_tools.md").read_text(encoding="utf-8")
+    sections = re.split(r"^### ", doc, flags=re.M)
+    for skill in registry:
+        params = ", ".join(skill.Params.model_fields)
+        section = next((s for s in sections if re.match(rf"\d+\. `{skill.name}\({re.escape(params)}\)`", s)), None)
+        assert section is not None, f"docs/web_tools.md lacks a '### N. `{skill.name}({params})`' section"
+        own = set(skill.Settings.model_fields) - set(ToolSettings.model_fields)
+        for key in own:
+            assert f"`{key}" in section, f"docs/web_tools.md: {skill.name} does not document setting {key!r}"

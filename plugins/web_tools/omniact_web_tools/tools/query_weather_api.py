@@ -34,7 +34,8 @@ WMO = {
     81: "rain showers", 82: "violent rain showers", 85: "snow showers", 86: "heavy snow showers",
     95: "thunderstorm", 96: "thunderstorm with hail", 99: "thunderstorm with heavy hail",
 }
-_WET_CODES = set(range(51, 68)) | {80, 81, 82, 95, 96, 99}
+_SNOW_CODES = {71, 73, 75, 77, 85, 86}
+_WET_CODES = set(range(51, 68)) | {80, 81, 82, 95, 96, 99} | _SNOW_CODES
 _HOME_WORDS = {"", "home", "here", "current location", "my location", "local", "house"}
 _WEEKDAYS = ["monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday"]
 _LATLON = re.compile(r"^\s*(-?\d{1,2}(?:\.\d+)?)\s*,\s*(-?\d{1,3}(?:\.\d+)?)\s*$")
@@ -61,7 +62,7 @@ class Result(ResultModel):
     current_temperature_c: Optional[float]
     precipitation_probability: Optional[int]
     precipitation_mm: Optional[float]
-    will_rain: bool
+    will_rain: bool  # precipitation (rain or snow) expected
     answer: str
 
 
@@ -137,10 +138,11 @@ def rain_answer(place: str, day: date, today: date, prob: Optional[int], mm: Opt
         will = prob >= threshold or (wet_code and prob >= threshold // 2)
     else:
         will = wet_code or (mm or 0.0) >= 1.0
+    kind = "snow" if code in _SNOW_CODES else "rain"
     when = "today" if day == today else ("tomorrow" if day == today + timedelta(days=1) else f"on {day.isoformat()}")
     chance = f" ({prob}% chance of precipitation)" if prob is not None else ""
     if will:
-        return True, f"Yes, rain is likely in {place} {when}{chance}: {WMO.get(code, 'rain')}."
+        return True, f"Yes, {kind} is likely in {place} {when}{chance}: {WMO.get(code, kind)}."
     return False, f"No, rain is unlikely in {place} {when}{chance}: {WMO.get(code, 'dry')}."
 
 
@@ -256,7 +258,9 @@ def offline_weather(place: dict[str, Any], day: date) -> dict[str, Any]:
     clim = place["climate"]
     m = day.month - 1
     wet = u1 < clim["rain_days"][m]
-    cold = clim["tmax"][m] <= 2
+    tmax = round(clim["tmax"][m] + (u3 - 0.5) * 6 - (2 if wet else 0), 1)
+    tmin = round(min(clim["tmin"][m] + (u2 - 0.5) * 4, tmax - 2), 1)
+    cold = tmax <= 1.5  # precipitation falls as snow
     if wet:
         prob = 55 + int(u2 * 41)
         mm = round(0.5 + u3 * 14, 1)
@@ -265,8 +269,6 @@ def offline_weather(place: dict[str, Any], day: date) -> dict[str, Any]:
         prob = int(u2 * 36)
         mm = 0.0 if prob < 25 else 0.2
         code = 0 if u3 < 0.3 else (1 if u3 < 0.55 else (2 if u3 < 0.8 else 3))
-    tmax = round(clim["tmax"][m] + (u3 - 0.5) * 6 - (2 if wet else 0), 1)
-    tmin = round(min(clim["tmin"][m] + (u2 - 0.5) * 4, tmax - 2), 1)
     return {"prob": prob, "mm": mm, "code": code, "tmax": tmax, "tmin": tmin}
 
 
