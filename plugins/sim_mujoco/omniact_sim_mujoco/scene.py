@@ -194,6 +194,7 @@ DEFAULT_LAYOUT: tuple[tuple[str, str, str], ...] = (
 
 # Free space between neighbours so an open finger fits beside an object.
 GAP = 0.03
+WALL_GAP = 0.015
 
 
 def _footprint(kind: str) -> float:
@@ -205,17 +206,19 @@ def _footprint(kind: str) -> float:
 
 
 def _place_all(rng: random.Random, items: list[tuple[str, str, str]],
-               areas: dict[str, tuple[float, float, float, float]]) -> list[ObjectSpec]:
+               areas: dict[str, tuple[float, float, float, float, bool]]) -> list[ObjectSpec]:
     """Rejection-sample non-overlapping poses inside each support's footprint."""
     placed: list[tuple[str, float, float, float]] = []  # support, x, y, r
     out: dict[str, ObjectSpec] = {}
     # Largest first packs far more reliably; the result keeps the given order.
     for name, kind, support in sorted(items, key=lambda it: -_footprint(it[1])):
-        cx, cy, hx, hy = areas[support]
+        cx, cy, hx, hy, walled = areas[support]
         r = _footprint(kind)
+        # Room for a finger between the object and a container wall.
+        e = r + (WALL_GAP if walled else 0.0)
         for _ in range(300):
-            x = rng.uniform(cx - hx + r, cx + hx - r) if hx > r else cx
-            y = rng.uniform(cy - hy + r, cy + hy - r) if hy > r else cy
+            x = rng.uniform(cx - hx + e, cx + hx - e) if hx > e else cx
+            y = rng.uniform(cy - hy + e, cy + hy - e) if hy > e else cy
             if all(s != support or math.hypot(x - px, y - py) > r + pr + GAP for s, px, py, pr in placed):
                 break
         else:
@@ -231,7 +234,7 @@ def tabletop_scene(seed: Optional[int] = 0, layout: Optional[list[tuple[str, str
     fixed reference layout, every yaw zero). ``layout`` lists
     ``(name, kind, container)`` to choose other objects."""
     items = list(layout or DEFAULT_LAYOUT)
-    areas = {c.name: (c.x, c.y, c.half_x, c.half_y) for c in DEFAULT_CONTAINERS}
+    areas = {c.name: (c.x, c.y, c.half_x, c.half_y, c.kind != "area") for c in DEFAULT_CONTAINERS}
     rng = random.Random(0 if seed is None else seed)
     for attempt in range(50):
         try:
@@ -342,24 +345,24 @@ def home_scene(seed: Optional[int] = 0) -> HomeScene:
     )
     furniture = (
         FurnitureSpec(name="sofa", x=6.0, y=0.45, half=(0.9, 0.4, 0.22), rgba=(0.35, 0.45, 0.6, 1), kind="sofa"),
-        FurnitureSpec(name="coffee_table", x=6.0, y=1.55, half=(0.45, 0.28, 0.2), rgba=(0.45, 0.3, 0.18, 1)),
+        FurnitureSpec(name="coffee_table", x=4.4, y=0.75, half=(0.45, 0.28, 0.2), rgba=(0.45, 0.3, 0.18, 1)),
         FurnitureSpec(name="armchair", x=7.55, y=2.0, half=(0.35, 0.35, 0.22), rgba=(0.35, 0.45, 0.6, 1), kind="sofa"),
         FurnitureSpec(name="plant", x=7.6, y=3.1, half=(0.2, 0.2, 0.45), rgba=(0.2, 0.55, 0.25, 1), kind="plant"),
         FurnitureSpec(name="umbrella_stand", x=0.35, y=0.45, half=(0.13, 0.13, 0.25), rgba=(0.3, 0.3, 0.3, 1),
                       kind="stand"),
         FurnitureSpec(name="shoe_rack", x=0.3, y=3.1, half=(0.25, 0.35, 0.25), rgba=(0.5, 0.36, 0.24, 1)),
         FurnitureSpec(name="kitchen_counter", x=1.5, y=5.65, half=(1.4, 0.3, 0.45), rgba=(0.82, 0.8, 0.76, 1)),
-        FurnitureSpec(name="dining_table", x=2.2, y=4.45, half=(0.5, 0.35, 0.37), rgba=(0.55, 0.38, 0.22, 1)),
+        FurnitureSpec(name="dining_table", x=1.3, y=4.3, half=(0.5, 0.35, 0.37), rgba=(0.55, 0.38, 0.22, 1)),
         FurnitureSpec(name="station_table", x=6.0, y=5.55, half=(0.8, 0.4, 0.37), rgba=(0.6, 0.6, 0.62, 1)),
         FurnitureSpec(name="ur5e_pedestal", x=6.0, y=5.75, half=(0.12, 0.12, 0.3), rgba=(0.2, 0.4, 0.7, 1),
                       kind="robot"),
     )
     places = (
         PlaceSpec(name="entrance", x=1.3, y=1.1, theta=math.pi, room="entrance"),
-        PlaceSpec(name="living_room", x=4.3, y=1.7, theta=0.0, room="living_room"),
-        PlaceSpec(name="sofa", x=6.0, y=2.45, theta=-math.pi / 2, room="living_room"),
+        PlaceSpec(name="living_room", x=4.2, y=2.2, theta=-0.5, room="living_room"),
+        PlaceSpec(name="sofa", x=6.0, y=1.55, theta=-math.pi / 2, room="living_room"),
         PlaceSpec(name="corner_area", x=6.5, y=2.8, theta=0.3, room="living_room"),
-        PlaceSpec(name="kitchen", x=2.2, y=3.95 - 0.1, theta=math.pi / 2, room="kitchen"),
+        PlaceSpec(name="kitchen", x=2.6, y=4.7, theta=math.pi / 2 + 0.6, room="kitchen"),
         PlaceSpec(name="manipulation_station", x=6.0, y=4.5, theta=math.pi / 2, room="manipulation_station"),
     )
     objects = (
@@ -368,7 +371,7 @@ def home_scene(seed: Optional[int] = 0) -> HomeScene:
                    yaw=round(jit(0.6), 3), support="sofa"),
         ObjectSpec(name="cup", kind="cup", x=round(1.0 + jit(0.5), 3), y=round(5.6 + jit(0.1), 3),
                    support="kitchen_counter"),
-        ObjectSpec(name="book", kind="book", x=round(6.0 + jit(0.2), 3), y=round(1.55 + jit(0.1), 3),
+        ObjectSpec(name="book", kind="book", x=round(4.4 + jit(0.2), 3), y=round(0.75 + jit(0.1), 3),
                    yaw=round(jit(1.0), 3), support="coffee_table"),
     )
     corridors = {"entrance_door": (2.5, 1.55), "kitchen_door": (3.3, 3.5), "station_door": (6.0, 3.5)}

@@ -249,7 +249,7 @@ class SimWorld:
             img = np.clip(noisy, 0, 255).astype(np.uint8)
         return img
 
-    def visible_objects(self, camera: str, width: int = 160, height: int = 120, min_pixels: int = 12) -> dict[str, int]:
+    def visible_objects(self, camera: str, width: int = 320, height: int = 240, min_pixels: int = 10) -> dict[str, int]:
         """Objects seen by ``camera`` and their pixel counts, from a segmentation
         render: occlusion and field of view decide, as for a real detector."""
         import numpy as np

@@ -1,0 +1,41 @@
+"""Entry points of the ``omniact`` group (both in this module, registered
+under two names so a deployment can block either):
+
+- ``sim_mujoco.drivers``: drivers ``sim_mujoco.arm``, ``sim_mujoco.gripper``,
+  ``sim_mujoco.camera``, ``sim_mujoco.base``;
+- ``sim_mujoco.skills``: skills ``pick_and_place``, ``navigate_to``,
+  ``get_observation``.
+
+Importing this module imports neither mujoco nor numpy.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from omniact_sdk.plugins import hookimpl
+
+
+class _Drivers:
+    @hookimpl
+    def omniact_register_drivers(self, register: Any) -> None:
+        from .drivers import SimArm, SimBase, SimCamera, SimGripper
+
+        register("sim_mujoco.arm", SimArm)
+        register("sim_mujoco.gripper", SimGripper)
+        register("sim_mujoco.camera", SimCamera)
+        register("sim_mujoco.base", SimBase)
+
+
+class _Skills:
+    @hookimpl
+    def omniact_register_skills(self, register: Any) -> None:
+        from .skills import GetObservation, NavigateTo, PickAndPlace
+
+        register(PickAndPlace())
+        register(NavigateTo())
+        register(GetObservation())
+
+
+drivers = _Drivers()
+skills = _Skills()
