@@ -112,7 +112,7 @@ class HttpPolicy:
     backoff_s: float = 0.5  # first retry delay; doubles each time
     max_redirects: int = 3
     allow_private: bool = False  # private addresses for every configured host
-    user_agent: str = "omniact-web-tools/0.1 (+https://github.com/omniact-sdk)"
+    user_agent: str = "omniact-web-tools/0.1 (OmniAct SDK)"
 
 
 @dataclass

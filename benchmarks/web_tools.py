@@ -1,0 +1,120 @@
+"""Web-tool call latency: every tool's offline provider, and the hardened HTTP
+client against a loopback server (stdlib ``http.server``) next to plain
+``urllib.request`` for the same request, so the cost of the safety checks shows.
+
+    python benchmarks/web_tools.py [--quick] [--out benchmarks/results]
+
+Prints a table and writes ``web_tools.json`` and ``web_tools.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import statistics
+import threading
+import time
+import urllib.request
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+from typing import Any, Callable
+
+from omniact_sdk.plugins import PluginHost
+from omniact_sdk.skills import SkillContext
+from omniact_web_tools.safe_http import HttpPolicy, SafeHttpClient
+
+OFFLINE_CALLS: dict[str, dict[str, Any]] = {
+    "web_search": {"url": None, "query": "simple steps for organizing the dishes"},
+    "query_weather_api": {"location": None, "query": "rain today"},
+    "get_checklist": {"name": "organizing the dishes"},
+    "delivery_status": {"tracking_number": "JD014600003828172"},
+    "calendar_events": {"start": "today", "end": None},
+    "shopping_list": {"action": "list", "item": None},
+    "home_state": {"entity_id": "entrance light"},
+    "send_notification": {"message": "done", "topic": None},
+    "news_headlines": {"feed": None},
+    "encyclopedia_summary": {"title": "Umbrella"},
+    "geocode": {"query": "Eiffel Tower"},
+    "current_time": {"timezone": "Tokyo"},
+}
+BODY = json.dumps({"results": [{"url": f"https://example.org/{i}", "title": f"hit {i}", "content": "x" * 200}
+                               for i in range(10)]}).encode()
+
+
+class _Handler(BaseHTTPRequestHandler):
+    protocol_version = "HTTP/1.1"
+
+    def do_GET(self) -> None:  # noqa: N802 (http.server's name)
+        self.send_response(200)
+        self.send_header("Content-Type", "application/json")
+        self.send_header("Content-Length", str(len(BODY)))
+        self.end_headers()
+        self.wfile.write(BODY)
+
+    def log_message(self, *args: Any) -> None:
+        pass
+
+
+def _time(fn: Callable[[], Any], n: int) -> list[float]:
+    fn()  # warm-up
+    out = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        out.append((time.perf_counter() - t0) * 1000)
+    return out
+
+
+def _row(name: str, kind: str, samples: list[float]) -> dict[str, Any]:
+    q = statistics.quantiles(samples, n=20)
+    return {"case": name, "kind": kind, "n": len(samples), "median_ms": round(statistics.median(samples), 3),
+            "p95_ms": round(q[18], 3)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="few repetitions (CI smoke)")
+    ap.add_argument("--out", default="benchmarks/results", help="folder for web_tools.json / .csv")
+    args = ap.parse_args(argv)
+    n = 20 if args.quick else 300
+
+    rows = []
+    registry = PluginHost(only=["web_tools.*"], builtins=False).skills()
+    ctx = SkillContext(settings={"web_tools": {"fixed_now": "2026-12-13T09:15:00+01:00", "timezone": "Europe/Berlin"}})
+    for name, params in OFFLINE_CALLS.items():
+        skill = registry.get(name)
+        p = skill.Params.model_validate(params)
+        rows.append(_row(name, "offline", _time(lambda: skill.execute(p, ctx), n)))
+
+    server = ThreadingHTTPServer(("127.0.0.1", 0), _Handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    url = f"http://127.0.0.1:{server.server_port}/search?q=x&format=json"
+    try:
+        client = SafeHttpClient(HttpPolicy(), [url])
+        rows.append(_row("GET 2.3 kB JSON", "safe_http", _time(lambda: client.get(url).json(), n)))
+        rows.append(_row("GET 2.3 kB JSON", "urllib", _time(
+            lambda: json.loads(urllib.request.urlopen(url, timeout=5).read()), n)))
+        search = registry.get("web_search")
+        sp = search.Params.model_validate({"url": None, "query": "x"})
+        hctx = SkillContext(settings={"web_tools": {"web_search": {
+            "provider": "searxng", "base_url": f"http://127.0.0.1:{server.server_port}"}}})
+        rows.append(_row("web_search via SearXNG-shaped server", "http tool", _time(lambda: search.execute(sp, hctx), n)))
+    finally:
+        server.shutdown()
+
+    print(f"{'case':40} {'kind':10} {'n':>5} {'median ms':>10} {'p95 ms':>8}")
+    for r in rows:
+        print(f"{r['case']:40} {r['kind']:10} {r['n']:>5} {r['median_ms']:>10.3f} {r['p95_ms']:>8.3f}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "web_tools.json").write_text(json.dumps({"quick": args.quick, "rows": rows}, indent=1))
+    with (out / "web_tools.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
