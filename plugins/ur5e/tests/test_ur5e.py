@@ -1,0 +1,154 @@
+"""UR5e and Robotiq drivers: kinematics, connection guards against real sockets,
+missing-extra errors, and the HAL gripper contract over the URCap protocol."""
+
+from __future__ import annotations
+
+import math
+import random
+import socket
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from omniact_sdk.errors import MissingExtraError
+from omniact_sdk.hal import DeviceNotConnectedError, SafetyLimitError
+from omniact_sdk.testing.hal_contract import GripperContract
+
+from omniact_ur5e.arm import RTDE_PORT, UR5eArm, UR5eConfig
+from omniact_ur5e.kinematics import forward_kinematics
+from omniact_ur5e.robotiq import Robotiq2F85, Robotiq2F85Config
+
+sys.path.insert(0, str(Path(__file__).parent))
+from fake_urcap import FakeGripper, FakeURCap  # noqa: E402
+
+
+def _loopback_host() -> str:
+    # A random 127.x.y.z keeps port 30004 free of anything else on this machine.
+    return f"127.{random.randint(1, 254)}.{random.randint(1, 254)}.{random.randint(2, 254)}"
+
+
+def test_forward_kinematics_matches_published_zero_pose():
+    pose = forward_kinematics([0.0] * 6)
+    assert (pose.x, pose.y, pose.z) == pytest.approx((-0.8172, -0.2329, 0.0628), abs=1e-4)
+
+
+def test_forward_kinematics_base_rotation_is_a_yaw():
+    a, b = forward_kinematics([0.0] * 6), forward_kinematics([math.pi / 2] + [0.0] * 5)
+    assert math.hypot(a.x, a.y) == pytest.approx(math.hypot(b.x, b.y), abs=1e-9)
+    assert b.z == pytest.approx(a.z, abs=1e-9)
+
+
+def test_joint_targets_checked_against_workspace_before_connecting():
+    arm = UR5eArm(UR5eConfig(host="127.0.0.1", limits={"workspace": {"min": (-0.9, -0.9, 0.0), "max": (0.9, 0.9, 1.0)}}))
+    with pytest.raises(SafetyLimitError, match="workspace"):
+        arm.check_joints([0.0, math.pi / 4, 0.0, 0.0, 0.0, 0.0])  # upper arm pointing down through the table (z=-0.49)
+    arm.check_joints([0.0, -math.pi / 4, 0.0, 0.0, 0.0, 0.0])  # up and forward: allowed
+    with pytest.raises(SafetyLimitError, match="outside"):
+        arm.check_joints([7.0, 0, 0, 0, 0, 0])
+
+
+def test_nothing_listening_is_a_clear_connection_error():
+    arm = UR5eArm(UR5eConfig(host=_loopback_host(), connect_timeout=1.0), name="ur5e")
+    t0 = time.monotonic()
+    with pytest.raises(DeviceNotConnectedError, match=f"{RTDE_PORT}"):
+        arm.configure()
+    assert time.monotonic() - t0 < 5
+
+
+def test_silent_peer_does_not_hang_configure():
+    host = _loopback_host()
+    server = socket.socket()
+    server.bind((host, RTDE_PORT))
+    server.listen(4)  # accepts, never answers
+    try:
+        arm = UR5eArm(UR5eConfig(host=host, connect_timeout=1.0), name="ur5e")
+        t0 = time.monotonic()
+        with pytest.raises(DeviceNotConnectedError, match="no RTDE answer"):
+            arm.configure()
+        assert time.monotonic() - t0 < 10
+    finally:
+        server.close()
+
+
+def test_missing_ur_rtde_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "rtde_receive", None)
+    arm = UR5eArm(UR5eConfig(host="127.0.0.1"))
+    with pytest.raises(MissingExtraError, match=r"omniact-ur5e\[rtde\]"):
+        arm.configure()
+
+
+def test_plugin_registers_drivers_without_heavy_imports(make_plugin_host):
+    host = make_plugin_host("ur5e")
+    assert set(host.drivers()) >= {"ur5e.arm", "ur5e.robotiq_2f85"}
+
+
+@pytest.fixture
+def urcap():
+    server = FakeURCap()
+    yield server
+    server.close()
+
+
+class TestRobotiqOverURCap(GripperContract):
+    @pytest.fixture
+    def make_device(self, urcap):
+        return lambda: Robotiq2F85(Robotiq2F85Config(host="127.0.0.1", port=urcap.port), name="gripper")
+
+
+def test_grasp_detects_object():
+    server = FakeURCap(FakeGripper(object_at=150))
+    try:
+        with Robotiq2F85(Robotiq2F85Config(host="127.0.0.1", port=server.port)) as g:
+            g.open()
+            state = g.close(force=100)
+            assert state.holding is True
+            assert 0.0 < state.width < g.config.max_width
+    finally:
+        server.close()
+
+
+def test_unreachable_gripper_is_a_connection_error():
+    g = Robotiq2F85(Robotiq2F85Config(host=_loopback_host(), port=URCAP_PORT_FREE(), timeout=0.5))
+    with pytest.raises(DeviceNotConnectedError):
+        g.configure()
+
+
+def URCAP_PORT_FREE() -> int:
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+@pytest.mark.parametrize("accepted, ok", [(1, True), (0, False)])
+def test_rtde_version_handshake(accepted, ok):
+    import struct
+    import threading
+
+    from omniact_ur5e.net import rtde_handshake
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+
+    def answer():
+        conn, _ = server.accept()
+        with conn:
+            size, kind, version = struct.unpack(">HBH", conn.recv(5))
+            assert (size, kind, version) == (5, ord("V"), 2)
+            conn.sendall(struct.pack(">HBB", 4, ord("V"), accepted))
+
+    t = threading.Thread(target=answer, daemon=True)
+    t.start()
+    try:
+        if ok:
+            rtde_handshake("127.0.0.1", server.getsockname()[1], 2.0, "ur5e")
+        else:
+            with pytest.raises(DeviceNotConnectedError, match="refused RTDE protocol"):
+                rtde_handshake("127.0.0.1", server.getsockname()[1], 2.0, "ur5e")
+    finally:
+        t.join(2)
+        server.close()
