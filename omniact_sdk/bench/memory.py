@@ -308,13 +308,13 @@ def plot(path: Path, results: list[CaseResult], strategies: Sequence[str], budge
     fig, axes = plt.subplots(1, len(scenarios), figsize=(5 * len(scenarios), 4), squeeze=False, sharey=True)
     for ax, scenario in zip(axes[0], scenarios):
         rs = [r for r in results if r.scenario == scenario]
+        n = min(len(r.tokens[strategies[0]]) for r in rs)  # rounds every case has: a true mean
         for s in strategies:
-            n = max(len(r.tokens[s]) for r in rs)
-            ys = [statistics.mean(r.tokens[s][i] for r in rs if i < len(r.tokens[s])) for i in range(n)]
-            ax.plot(range(1, n + 1), ys, label=s, linewidth=1.4)
+            ys = [statistics.mean(r.tokens[s][i] for r in rs) for i in range(n - 1)]
+            ax.plot(range(1, n), ys, label=s, linewidth=1.4)
         ax.axhline(budget, color="grey", linestyle="--", linewidth=0.8)
         ax.set_yscale("log")
-        ax.set_title(f"{scenario} (mean of {len(rs)} cases)")
+        ax.set_title(f"{scenario}: mean of {len(rs)} cases, first {n - 1} rounds")
         ax.set_xlabel("interaction round")
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel("per-call planner input tokens (log)")

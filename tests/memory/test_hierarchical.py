@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from omniact_sdk.actions import CallOutcome, PlannerStep, SkillCall, SkillResult, ResultCode
+from omniact_sdk.actions import CallOutcome, PlannerStep, ResultCode, SkillResult
 from omniact_sdk.memory import (STRATEGIES, BoundaryDetector, Category, Failure, HierarchicalMemory, Note,
                                 Observation, PlannerStepEvent, Preference, SkillResultEvent, UserRequest)
 from omniact_sdk.memory.compressor import EPISODIC_KEYS
