@@ -66,7 +66,7 @@ class Perturbation(BaseModel):
 
     kind: PerturbationKind
     target: str = Field(default="", description="object, corridor or camera; '' = the running skill's object, "
-                                                 "the first corridor, or every camera")
+                                                 "the doorway on the base's route, or every camera")
     phase: Optional[str] = Field(default=None, description="fire when a skill enters this phase")
     skill: str = Field(default="", description="only for this skill's phases ('' = any)")
     at_time: Optional[float] = Field(default=None, ge=0, description="fire at this simulated time instead")
@@ -236,11 +236,23 @@ class PerturbationInjector:
         from .home import place_obstacle
 
         corridors = self.world.scene.corridors  # type: ignore[union-attr]
-        name = target or next(iter(corridors))
-        if name not in corridors:
+        name = target if target in corridors else self._corridor_on_route(corridors)
+        if not name or name not in corridors:
             raise LookupError(f"unknown corridor {name!r}; corridors: {', '.join(corridors)}")
         place_obstacle(self.world, corridors[name])
         return name, f"obstacle placed in {name} at {corridors[name]}"
+
+    def _corridor_on_route(self, corridors: dict[str, tuple[float, float]]) -> str:
+        """The doorway nearest the base's remaining route (the first one if idle)."""
+        rig = self.world.base
+        route = [(rig.pose2d().x, rig.pose2d().y)] + list(rig.waypoints) if rig is not None else []
+        if len(route) < 2:
+            return next(iter(corridors), "")
+
+        def gap(c: tuple[float, float]) -> float:
+            return min(_seg_dist(c, a, b) for a, b in zip(route, route[1:]))
+
+        return min(corridors, key=lambda n: gap(corridors[n]))
 
     def _do_camera_noise(self, target: str, magnitude: Optional[float]) -> tuple[str, str]:
         import numpy as np
@@ -260,3 +272,12 @@ class PerturbationInjector:
         m.vis.headlight.diffuse[:] = m.vis.headlight.diffuse * scale
         m.vis.headlight.ambient[:] = m.vis.headlight.ambient * scale
         return target or "all lights", f"light intensity scaled by {scale:g}"
+
+
+def _seg_dist(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    ax, ay = a
+    bx, by = b
+    dx, dy = bx - ax, by - ay
+    n = dx * dx + dy * dy
+    t = 0.0 if n == 0 else max(0.0, min(1.0, ((p[0] - ax) * dx + (p[1] - ay) * dy) / n))
+    return math.hypot(p[0] - ax - t * dx, p[1] - ay - t * dy)

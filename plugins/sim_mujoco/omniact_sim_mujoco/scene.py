@@ -169,7 +169,7 @@ def _check_unique(what: str, names: list[str]) -> None:
 DEFAULT_CONTAINERS = (
     ContainerSpec(name="tray", kind="tray", x=0.42, y=-0.32, half_x=0.17, half_y=0.125, wall=0.02,
                   rgba=(0.3, 0.3, 0.34, 1)),
-    ContainerSpec(name="basket", kind="basket", x=0.42, y=0.33, half_x=0.14, half_y=0.11, wall=0.08,
+    ContainerSpec(name="basket", kind="basket", x=0.42, y=0.34, half_x=0.15, half_y=0.12, wall=0.08,
                   rgba=(0.62, 0.45, 0.25, 1)),
     ContainerSpec(name="table", kind="area", x=0.45, y=0.0, half_x=0.2, half_y=0.15, wall=0.0, floor=0.0,
                   rgba=(0.7, 0.7, 0.66, 1)),

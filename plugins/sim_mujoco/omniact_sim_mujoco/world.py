@@ -73,6 +73,8 @@ class SimWorld:
         self._pace_anchor: Optional[tuple[float, float]] = None  # (wall, sim)
         self.render_thread = RenderThread(self.model, self.data, self.lock)
         self.camera_effects: dict[str, dict[str, Any]] = {}
+        # Called as listener(phase, sim_time) when a skill enters a phase (not under the lock).
+        self.phase_listeners: list[Callable[[str, float], None]] = []
         self.ticks = 0
         self.wall_in_ticks = 0.0
 
@@ -227,7 +229,10 @@ class SimWorld:
 
     # -- phases and perturbations ----------------------------------------------
     def phase(self, name: str, *, skill: str = "", item: str = "") -> None:
-        """A skill announces the phase it enters; perturbations bound to it fire."""
+        """A skill announces the phase it enters; listeners see the scene before
+        the perturbations bound to that phase fire."""
+        for listener in list(self.phase_listeners):
+            listener(name, self.time)
         with self.lock:
             self.perturbations.on_phase(name, skill=skill, item=item, t=self.time)
 

@@ -44,6 +44,12 @@ def active(device: Any) -> Any:
     return device
 
 
+@pytest.fixture(name="activate")
+def activate_fixture() -> Callable[[Any], Any]:
+    """configure() + activate() a device and return it."""
+    return active
+
+
 @pytest.fixture
 def rig(tabletop: Any) -> tuple[Any, Any, Any]:
     """(world, arm, gripper), active."""
@@ -54,9 +60,3 @@ def rig(tabletop: Any) -> tuple[Any, Any, Any]:
     yield tabletop, arm, gripper
     arm.shutdown()
     gripper.shutdown()
-
-
-def mean_abs_diff(a: Any, b: Any) -> float:
-    import numpy as np
-
-    return float(np.abs(a.astype(np.int16) - b.astype(np.int16)).mean())
