@@ -25,6 +25,7 @@ import pluggy
 
 if TYPE_CHECKING:
     from .hal.device import Device
+    from .runtime import Runtime
     from .skills import Skill
 
 _hookspec = pluggy.HookspecMarker("omniact")
@@ -120,6 +121,35 @@ def omniact_register_model_clients(register: RegisterFactory) -> None:
 
     :param register: call ``register(name, factory)``; ``factory(**options)``
         returns a client object (see :mod:`omniact_sdk.models`).
+
+    Since 0.1.
+    """
+
+
+# -- deployment lifecycle ----------------------------------------------------
+
+
+@_hookspec
+def omniact_runtime_started(runtime: Runtime) -> None:
+    """Called once when a deployment has started: its devices are active and
+    ``runtime.settings`` / ``runtime.resources`` are in place, before the first
+    request. Start what your settings ask for (simulated devices, an embedded
+    broker), add the names you know to ``runtime.world`` (``devices``,
+    ``places``, ``objects``, ``containers``) and register clean-up with
+    ``runtime.on_close(callback)``. An exception aborts the start.
+
+    :param runtime: the :class:`~omniact_sdk.runtime.Runtime` being started.
+
+    Since 0.1.
+    """
+
+
+@_hookspec
+def omniact_runtime_stopping(runtime: Runtime) -> None:
+    """Called once when a deployment stops, before its ``on_close`` callbacks
+    run and its devices shut down. Errors are logged, never raised.
+
+    :param runtime: the :class:`~omniact_sdk.runtime.Runtime` being stopped.
 
     Since 0.1.
     """

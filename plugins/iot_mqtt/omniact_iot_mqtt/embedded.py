@@ -46,6 +46,7 @@ class EmbeddedBroker:
             loop = asyncio.new_event_loop()
             self._loop = loop
             asyncio.set_event_loop(loop)
+            loop.set_exception_handler(_quiet_amqtt_races)
 
             async def boot() -> None:
                 self._broker = broker_mod.Broker(config)
@@ -96,3 +97,13 @@ class EmbeddedBroker:
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
+
+
+def _quiet_amqtt_races(loop: "asyncio.AbstractEventLoop", context: dict) -> None:
+    # amqtt 0.12 iterates its subscription dict while other sessions change it
+    # ("dictionary changed size during iteration") when many clients disconnect
+    # at once; the session is over anyway. Anything else is reported as usual.
+    exc = context.get("exception")
+    if isinstance(exc, RuntimeError) and "changed size during iteration" in str(exc):
+        return
+    loop.default_exception_handler(context)

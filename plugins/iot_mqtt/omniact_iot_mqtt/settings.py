@@ -50,6 +50,11 @@ class MqttSettings(BaseModel):
     air_conditioner: Optional[str] = Field(default=None, description="which climate device control_AC drives")
     audio_player: Optional[str] = Field(default=None, description="which audio player play_audio drives")
     embedded_port: int = Field(default=1883, ge=0, le=65535, description="port of the embedded broker (0: any)")
+    simulate_devices: bool = Field(
+        default=False,
+        description="start the simulated default home (lights, AC, audio, mode controller, water heater) on the "
+        "broker when the deployment starts: for demos and tests, never on a real installation",
+    )
 
     @field_validator("url")
     @classmethod

@@ -1,0 +1,152 @@
+"""A started deployment: plugins, skills, live devices, shared resources, and
+the components (planner, memory, monitor) the deployment file names.
+
+    with Runtime(load_deployment("home.toml")) as rt:
+        ctx = rt.context()
+        ...
+
+Start order: plugins -> skills -> devices (configure, activate) ->
+``omniact_runtime_started`` hook. Stop order is the reverse; everything that
+was started is stopped even when a later step fails.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import TYPE_CHECKING, Any, Callable, Optional
+
+from .config import Deployment
+from .errors import ConfigError, OmniActError
+from .skills import CancelToken, SkillContext
+
+if TYPE_CHECKING:
+    from .hal.device import Device
+    from .plugins import PluginHost
+    from .skills import SkillRegistry
+
+log = logging.getLogger("omniact.runtime")
+
+__all__ = ["Runtime", "StartupError"]
+
+
+class StartupError(OmniActError):
+    """A deployment could not start; the message names the device or plugin."""
+
+
+class Runtime:
+    def __init__(self, deployment: Optional[Deployment] = None, *, host: Optional["PluginHost"] = None) -> None:
+        self.deployment = deployment or Deployment()
+        self.host = host or self.deployment.plugin_host()
+        self.settings: dict[str, dict[str, Any]] = self.deployment.settings
+        self.resources: dict[str, Any] = {}
+        self.world: dict[str, list[str]] = {}
+        self.devices: dict[str, "Device"] = {}
+        self.registry: "SkillRegistry" = self.host.skills()
+        self._closers: list[Callable[[], Any]] = []
+        self._started = False
+
+    # -- lifecycle ---------------------------------------------------------
+    def start(self) -> "Runtime":
+        if self._started:
+            return self
+        self._started = True
+        try:
+            self.devices = self.deployment.build_devices(self.host)
+            for name, dev in self.devices.items():
+                try:
+                    dev.configure()
+                    dev.activate()
+                except Exception as exc:
+                    raise StartupError(f"device {name!r} ({type(dev).__name__}) failed to start: {exc}") from exc
+            self.host.pm.hook.omniact_runtime_started(runtime=self)
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def on_close(self, callback: Callable[[], Any]) -> None:
+        """Run ``callback`` when the runtime closes (last registered, first run)."""
+        self._closers.append(callback)
+
+    def close(self) -> None:
+        try:
+            self.host.pm.hook.omniact_runtime_stopping(runtime=self)
+        except Exception:
+            log.exception("omniact_runtime_stopping failed")
+        while self._closers:
+            fn = self._closers.pop()
+            try:
+                fn()
+            except Exception:
+                log.exception("clean-up callback %r failed", fn)
+        for name, dev in reversed(list(self.devices.items())):
+            try:
+                dev.shutdown()
+            except Exception:
+                log.exception("device %s failed to shut down", name)
+        for key, res in list(self.resources.items()):
+            close = getattr(res, "close", None)
+            if callable(close):
+                try:
+                    close()
+                except Exception:
+                    log.exception("resource %s failed to close", key)
+        self.resources.clear()
+
+    def __enter__(self) -> "Runtime":
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- what skills and planners get -----------------------------------------
+    def context(self, *, cancel: Optional[CancelToken] = None,
+                on_progress: Optional[Callable[[float, str], None]] = None,
+                deadline: Optional[float] = None) -> SkillContext:
+        """A skill context over this deployment's devices, settings and resources."""
+        ctx = SkillContext(devices=self.devices, settings=self.settings, resources=self.resources,
+                           on_progress=on_progress, deadline=deadline)
+        if cancel is not None:
+            ctx.cancel = cancel
+        return ctx
+
+    def world_names(self) -> dict[str, list[str]]:
+        """Names for planner grounding: plugin contributions, then ``[settings.world]``
+        (which replaces a key entirely)."""
+        names = {k: list(v) for k, v in self.world.items()}
+        for key, value in (self.settings.get("world") or {}).items():
+            if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+                raise ConfigError(f"settings.world.{key}: expected a list of names")
+            names[key] = list(value)
+        return names
+
+    # -- components named by the deployment file ------------------------------
+    def _component(self, kind: str, table: dict[str, Any], name: str, options: dict[str, Any]) -> Any:
+        if name not in table:
+            known = ", ".join(sorted(table)) or "none"
+            raise ConfigError(f"{kind}.name: unknown {kind} {name!r}; known: {known}")
+        return table[name](**options)
+
+    def make_planner(self, name: Optional[str] = None, **options: Any) -> Any:
+        section = self.deployment.planner
+        return self._component("planner", self.host.planners(), name or section.name, {**section.options, **options})
+
+    def make_monitor(self, name: Optional[str] = None, **options: Any) -> Any:
+        section = self.deployment.monitor
+        return self._component("monitor", self.host.monitors(), name or section.name, {**section.options, **options})
+
+    def make_memory(self, **overrides: Any) -> Any:
+        """Open the deployment's memory (``[memory]``) and share it as
+        ``resources["memory"]`` so that skills such as ``store_memory`` find it."""
+        from .memory import open_memory
+
+        m = self.deployment.memory
+        kwargs: dict[str, Any] = dict(backend=m.backend, strategy=m.strategy, budget_tokens=m.budget_tokens,
+                                      options=dict(m.options))
+        kwargs.update(overrides)
+        try:
+            memory = open_memory(self.host, **kwargs)
+        except ValueError as exc:
+            raise ConfigError(f"memory: {exc}") from None
+        self.resources["memory"] = memory
+        return memory

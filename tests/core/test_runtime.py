@@ -1,0 +1,88 @@
+"""Runtime start/stop order, clean-up on failure, world names, components."""
+
+from __future__ import annotations
+
+import pytest
+
+from omniact_sdk.config import parse_deployment
+from omniact_sdk.errors import ConfigError
+from omniact_sdk.hal import Camera, LifecycleState
+from omniact_sdk.plugins import PluginHost, hookimpl
+from omniact_sdk.runtime import Runtime, StartupError
+
+EVENTS: list[str] = []
+
+
+class GoodCam(Camera):
+    def _on_configure(self):
+        EVENTS.append(f"configure {self.name}")
+
+    def _do_read(self): ...
+
+
+class BadCam(GoodCam):
+    def _on_activate(self):
+        raise ConnectionError("cable unplugged")
+
+
+class Plugin:
+    @hookimpl
+    def omniact_register_drivers(self, register):
+        register("t.good", GoodCam)
+        register("t.bad", BadCam)
+
+    @hookimpl
+    def omniact_runtime_started(self, runtime):
+        EVENTS.append("started")
+        runtime.world.setdefault("places", []).append("lab")
+        runtime.on_close(lambda: EVENTS.append("closer 1"))
+        runtime.on_close(lambda: EVENTS.append("closer 2"))
+
+    @hookimpl
+    def omniact_runtime_stopping(self, runtime):
+        EVENTS.append("stopping")
+
+
+def _runtime(text: str) -> Runtime:
+    host = PluginHost(autoload=False, environ={})
+    host.register(Plugin(), name="t")
+    return Runtime(parse_deployment(text), host=host)
+
+
+def test_start_and_stop_order():
+    EVENTS.clear()
+    rt = _runtime('[devices.cam]\ndriver = "t.good"')
+    with rt:
+        assert rt.devices["cam"].state is LifecycleState.ACTIVE
+        assert rt.world_names() == {"places": ["lab"]}
+    assert EVENTS == ["configure cam", "started", "stopping", "closer 2", "closer 1"]
+    assert rt.devices["cam"].state is LifecycleState.FINALIZED
+
+
+def test_failed_device_stops_what_started():
+    EVENTS.clear()
+    rt = _runtime('[devices.a]\ndriver = "t.good"\n[devices.b]\ndriver = "t.bad"')
+    with pytest.raises(StartupError, match="device 'b'.*cable unplugged"):
+        rt.start()
+    assert rt.devices["a"].state is LifecycleState.FINALIZED
+    assert "started" not in EVENTS
+
+
+def test_settings_world_replaces_plugin_names():
+    rt = _runtime('[settings.world]\nplaces = ["garage"]')
+    with rt:
+        assert rt.world_names()["places"] == ["garage"]
+    with pytest.raises(ConfigError, match="settings.world.places"):
+        _runtime('[settings.world]\nplaces = "garage"').world_names()
+
+
+def test_unknown_planner_is_a_config_error():
+    with pytest.raises(ConfigError, match="unknown planner 'oracle'"):
+        _runtime('[planner]\nname = "oracle"').make_planner()
+
+
+def test_context_shares_devices_settings_resources():
+    with _runtime('[devices.cam]\ndriver = "t.good"\n[settings.x]\ny = 1') as rt:
+        ctx = rt.context()
+        ctx.resource("k", lambda: 42)
+        assert rt.resources["k"] == 42 and ctx.settings["x"] == {"y": 1} and "cam" in ctx.devices
