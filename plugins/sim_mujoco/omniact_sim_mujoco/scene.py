@@ -351,9 +351,9 @@ def home_scene(seed: Optional[int] = 0) -> HomeScene:
         FurnitureSpec(name="umbrella_stand", x=0.35, y=0.45, half=(0.13, 0.13, 0.25), rgba=(0.3, 0.3, 0.3, 1),
                       kind="stand"),
         FurnitureSpec(name="shoe_rack", x=0.3, y=3.1, half=(0.25, 0.35, 0.25), rgba=(0.5, 0.36, 0.24, 1)),
-        FurnitureSpec(name="kitchen_counter", x=1.5, y=5.65, half=(1.4, 0.3, 0.45), rgba=(0.82, 0.8, 0.76, 1)),
+        FurnitureSpec(name="kitchen_counter", x=1.5, y=5.65, half=(1.4, 0.3, 0.45), rgba=(0.42, 0.3, 0.22, 1)),
         FurnitureSpec(name="dining_table", x=1.3, y=4.3, half=(0.5, 0.35, 0.37), rgba=(0.55, 0.38, 0.22, 1)),
-        FurnitureSpec(name="station_table", x=6.0, y=5.55, half=(0.8, 0.4, 0.37), rgba=(0.6, 0.6, 0.62, 1)),
+        FurnitureSpec(name="station_table", x=6.0, y=5.55, half=(0.8, 0.4, 0.37), rgba=(0.5, 0.36, 0.24, 1)),
         FurnitureSpec(name="ur5e_pedestal", x=6.0, y=5.75, half=(0.12, 0.12, 0.3), rgba=(0.2, 0.4, 0.7, 1),
                       kind="robot"),
     )
@@ -362,14 +362,14 @@ def home_scene(seed: Optional[int] = 0) -> HomeScene:
         PlaceSpec(name="living_room", x=4.2, y=2.2, theta=-0.5, room="living_room"),
         PlaceSpec(name="sofa", x=6.0, y=1.55, theta=-math.pi / 2, room="living_room"),
         PlaceSpec(name="corner_area", x=6.5, y=2.8, theta=0.3, room="living_room"),
-        PlaceSpec(name="kitchen", x=2.6, y=4.7, theta=math.pi / 2 + 0.6, room="kitchen"),
+        PlaceSpec(name="kitchen", x=2.6, y=4.55, theta=math.pi / 2 + 0.35, room="kitchen"),
         PlaceSpec(name="manipulation_station", x=6.0, y=4.5, theta=math.pi / 2, room="manipulation_station"),
     )
     objects = (
         ObjectSpec(name="umbrella", kind="umbrella", x=0.35, y=0.45, support="umbrella_stand"),
         ObjectSpec(name="remote", kind="remote", x=round(6.0 + jit(0.5), 3), y=round(0.42 + jit(0.08), 3),
                    yaw=round(jit(0.6), 3), support="sofa"),
-        ObjectSpec(name="cup", kind="cup", x=round(1.0 + jit(0.5), 3), y=round(5.6 + jit(0.1), 3),
+        ObjectSpec(name="cup", kind="cup", x=round(2.0 + jit(0.3), 3), y=round(5.55 + jit(0.1), 3),
                    support="kitchen_counter"),
         ObjectSpec(name="book", kind="book", x=round(4.4 + jit(0.2), 3), y=round(0.75 + jit(0.1), 3),
                    yaw=round(jit(1.0), 3), support="coffee_table"),
