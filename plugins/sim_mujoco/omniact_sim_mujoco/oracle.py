@@ -4,7 +4,6 @@ must never see it (they get camera frames and result codes)."""
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Optional
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -76,14 +75,9 @@ def read_oracle(world: "SimWorld") -> OracleState:
     objects: dict[str, ObjectTruth] = {}
     for spec in world.scene.objects:
         pos, _ = world.object_pose(spec.name)
-        is_held = held == spec.name and float(pos[2]) > 0.005 + _rest_z(world, spec.name)
+        is_held = held == spec.name and world.gripper.lifted(spec.name)
         objects[spec.name] = ObjectTruth(kind=spec.kind, position=tuple(round(float(v), 4) for v in pos),
                                          location="held" if is_held else where[spec.name], held=is_held)
     return OracleState(scene=world.kind, sim_time=round(world.time, 4), objects=objects, gripper=gripper, base=base,
                        perturbations=list(world.perturbations.events))
 
-
-def _rest_z(world: "SimWorld", name: str) -> float:
-    spec = next(o for o in world.scene.objects if o.name == name)
-    g = spec.geometry
-    return g.half_height if not math.isnan(g.half_height) else 0.0

@@ -20,7 +20,7 @@ from omniact_sdk.config import section
 from omniact_sdk.skills import Skill, SkillContext, SkillParams
 
 if TYPE_CHECKING:
-    from .drivers import SimArm, SimBase, SimCamera, SimGripper
+    from .drivers import SimCamera
     from .world import SimWorld
 
 __all__ = ["GetObservation", "NavigateTo", "PickAndPlace", "SimSkillSettings"]

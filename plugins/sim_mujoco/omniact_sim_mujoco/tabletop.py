@@ -28,7 +28,7 @@ class ArmRig:
         self.kin = ArmKinematics(world.model, JOINTS, "tcp", JOINT_LIMITS)
 
     def reset(self, q: Sequence[float] = HOME_JOINTS) -> None:
-        d, m = self.world.data, self.world.model
+        d = self.world.data
         d.qpos[self.ctl.qadr] = q
         d.qvel[self.ctl.dadr] = 0.0
         self.ctl.hold(q)
@@ -114,6 +114,17 @@ class GripperRig:
                         (left if pad == self.pad_left else right).add(name)
         both = sorted(left & right)
         return both[0] if both else None
+
+    def lifted(self, name: str) -> bool:
+        """True when ``name`` touches nothing but the gripper's fingers."""
+        w, m, d = self.world, self.world.model, self.world.data
+        robot = set(self.pads) | {m.geom(f"finger_{s}/link").id for s in ("left", "right")}
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if w.object_of_body(int(m.geom_bodyid[a])) == name and b not in robot:
+                    return False
+        return True
 
 
 def attach_tabletop(world: "SimWorld") -> None:

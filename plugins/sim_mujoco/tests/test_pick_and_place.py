@@ -54,8 +54,11 @@ def test_reported_success_agrees_with_oracle(rig: Any) -> None:
     from omniact_sim_mujoco.expert import PickAndPlaceRun
 
     world, arm, gripper = rig
+    during: dict[str, str] = {}
+    world.phase_listeners.append(lambda phase, t: during.setdefault(phase, world.oracle().location("bottle")))
     result = PickAndPlaceRun(world, arm, gripper, "water", "tray", "basket").run()
     assert result.ok, result.message
+    assert during["grasp"] == "tray" and during["carry"] == "held" and during["retreat"] == "basket"
     assert result.data["item"] == "bottle"  # the paper's "water" is the bottle
     world.settle(0.5)
     assert world.oracle().objects["bottle"].location == "basket"
