@@ -9,8 +9,6 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-pytestmark = pytest.mark.sim
-
 
 @pytest.fixture
 def make_world() -> Iterator[Callable[..., Any]]:
