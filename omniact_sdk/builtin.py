@@ -56,12 +56,12 @@ def _deliver(ctx: SkillContext, channel: str, item: Any, data: dict[str, Any]) -
     sink: Callable[[Any], Any] | None = ctx.resources.get(channel)
     if sink is None:
         ctx.logger.info("%s: %s", channel, item)
-        return SkillResult.success("logged (no output channel configured)", **data)
+        return SkillResult(code=ResultCode.OK, message="logged (no output channel configured)", data=data)
     try:
         sink(item)
     except Exception as exc:  # an output device failing is a result, not a crash
-        return SkillResult.failure(ResultCode.UNAVAILABLE, f"{channel} failed: {exc}", **data)
-    return SkillResult.success("delivered", **data)
+        return SkillResult(code=ResultCode.UNAVAILABLE, message=f"{channel} failed: {exc}", data=data)
+    return SkillResult(code=ResultCode.OK, message="delivered", data=data)
 
 
 @hookimpl

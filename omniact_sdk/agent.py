@@ -1,0 +1,189 @@
+"""The agent loop of the paper (Algorithm: request -> memory context -> planner
+step -> validation -> executor -> verification feedback -> memory -> next step).
+
+It stops when the planner returns ``next_step: null``, asks the user a
+question, the step limit is reached, or an emergency stop latches. Every step
+is traced to a run folder (see :mod:`omniact_sdk.trace`).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable, Optional, Protocol
+
+from .actions import PlannerStep, StepFeedback
+from .planners.base import PlanningContext
+from .validation import StepValidationError, ValidatedStep
+
+if TYPE_CHECKING:
+    from .memory import HierarchicalMemory
+    from .runtime import Runtime
+    from .trace import RunTrace
+
+log = logging.getLogger("omniact.agent")
+
+__all__ = ["Agent", "AgentEvent", "RunResult", "StepExecutor"]
+
+
+class StepExecutor(Protocol):
+    """What the loop needs from the execution engine."""
+
+    def execute(self, step: ValidatedStep) -> StepFeedback: ...
+
+    @property
+    def estopped(self) -> bool: ...
+
+
+@dataclass
+class AgentEvent:
+    """Live progress for a terminal or UI: ``kind`` is one of ``request``,
+    ``plan``, ``invalid``, ``call``, ``result``, ``question``, ``done``."""
+
+    kind: str
+    step_number: int
+    text: str
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class RunResult:
+    request: str
+    outcome: str  # done | step_limit | needs_human | estop | error
+    final_report: Optional[str]
+    steps: int
+    question: Optional[str] = None
+    history: list[StepFeedback] = field(default_factory=list)
+    run_dir: Optional[str] = None
+    error: Optional[str] = None
+
+    @property
+    def spoken(self) -> list[str]:
+        """Everything the agent said, in order (the ``speak`` calls that succeeded)."""
+        return [o.result.data.get("message") or str(o.call.parameters.get("message", ""))
+                for fb in self.history for o in fb.outcomes if o.call.action == "speak" and o.ok]
+
+
+class Agent:
+    def __init__(self, runtime: "Runtime", planner: Any, executor: StepExecutor, *,
+                 memory: Optional["HierarchicalMemory"] = None, max_steps: int = 30,
+                 max_invalid: int = 3, on_event: Optional[Callable[[AgentEvent], None]] = None) -> None:
+        self.runtime = runtime
+        self.planner = planner
+        self.executor = executor
+        self.memory = memory
+        self.max_steps = max_steps
+        self.max_invalid = max_invalid
+        self.on_event = on_event or (lambda event: None)
+
+    # -- memory helpers ----------------------------------------------------------
+    def _record(self, event: Any) -> None:
+        if self.memory is not None:
+            self.memory.record(event)
+
+    def _memory_context(self, request: str) -> tuple[str, int]:
+        if self.memory is None:
+            return "", 0
+        ctx = self.memory.context(request)
+        return ctx.text, ctx.tokens
+
+    def _observation(self) -> Any:
+        if self.memory is None:
+            return None
+        sensory = self.memory.sensory
+        for camera in sensory.cameras():
+            frame = sensory.latest(camera)
+            if frame is not None:
+                return frame
+        return None
+
+    # -- the loop ---------------------------------------------------------------
+    def handle(self, request: str, *, trace: Optional["RunTrace"] = None) -> RunResult:
+        from .memory.events import PlannerStepEvent, SkillResultEvent, UserRequest
+
+        request = request.strip()
+        if not request:
+            raise ValueError("the request is empty")
+        self.planner.reset()
+        self._record(UserRequest(text=request))
+        self.on_event(AgentEvent("request", 0, request))
+        registry = self.runtime.registry
+        world = self.runtime.world_names()
+        history: list[StepFeedback] = []
+        invalid = 0
+        result = RunResult(request=request, outcome="step_limit", final_report=None, steps=0, history=history)
+        try:
+            for number in range(1, self.max_steps + 1):
+                if self.executor.estopped:
+                    result.outcome = "estop"
+                    break
+                t0 = time.time()
+                memory_text, memory_tokens = self._memory_context(request)
+                context = PlanningContext(request=request, registry=registry, memory_context=memory_text,
+                                          observation=self._observation(), history=history, world=world,
+                                          step_number=number)
+                step: PlannerStep = self.planner.next_step(context)
+                self._record(PlannerStepEvent.from_step(step))
+                result.steps = number
+                if step.needs_human_input:
+                    result.outcome, result.question = "needs_human", step.user_question
+                    self.on_event(AgentEvent("question", number, step.user_question or ""))
+                    if trace is not None:
+                        trace.step(step_number=number, t_start=t0, memory_tokens=memory_tokens,
+                                   planner_step=step, feedback=None)
+                    break
+                if step.next_step is None:
+                    result.outcome = "done"
+                    if trace is not None:
+                        trace.step(step_number=number, t_start=t0, memory_tokens=memory_tokens,
+                                   planner_step=step, feedback=None)
+                    break
+                try:
+                    validated = registry.validate_step(step.model_dump(mode="json", by_alias=False))
+                except StepValidationError as exc:
+                    invalid += 1
+                    feedback = StepFeedback(step_number=number, error=exc.feedback())
+                    history.append(feedback)
+                    self.on_event(AgentEvent("invalid", number, exc.feedback()))
+                    if trace is not None:
+                        trace.step(step_number=number, t_start=t0, memory_tokens=memory_tokens,
+                                   planner_step=step, feedback=feedback, validation_error=exc.feedback())
+                    if invalid >= self.max_invalid:
+                        result.outcome, result.error = "error", f"{invalid} invalid steps in a row"
+                        break
+                    continue
+                invalid = 0
+                for bound in validated.calls:
+                    self.on_event(AgentEvent("call", number, f"{bound.name}({_fmt(bound.call.parameters)})",
+                                             {"action": bound.name, "parameters": dict(bound.call.parameters)}))
+                feedback = self.executor.execute(validated)
+                feedback.step_number = number
+                history.append(feedback)
+                for outcome in feedback.outcomes:
+                    self._record(SkillResultEvent.from_outcome(outcome))
+                    text = f"{outcome.call.action}: {outcome.result.code.value}"
+                    if outcome.state_update:
+                        text += f" - {outcome.state_update}"
+                    elif outcome.result.message:
+                        text += f" - {outcome.result.message}"
+                    self.on_event(AgentEvent("result", number, text, {"code": outcome.result.code.value,
+                                                                      "action": outcome.call.action}))
+                if trace is not None:
+                    trace.step(step_number=number, t_start=t0, memory_tokens=memory_tokens,
+                               planner_step=step, feedback=feedback)
+        except Exception as exc:  # the run ends with a trace, not a traceback
+            log.exception("agent loop failed")
+            result.outcome, result.error = "error", f"{type(exc).__name__}: {exc}"
+        spoken = result.spoken
+        result.final_report = spoken[-1] if spoken else None
+        self.on_event(AgentEvent("done", result.steps, result.outcome,
+                                 {"final_report": result.final_report, "error": result.error}))
+        if trace is not None:
+            trace.finish(result.outcome, result.final_report)
+            result.run_dir = str(trace.dir)
+        return result
+
+
+def _fmt(params: dict[str, Any]) -> str:
+    return ", ".join(f"{k}={v!r}" for k, v in params.items())

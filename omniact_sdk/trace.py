@@ -1,0 +1,111 @@
+"""Run folders: what the agent did, step by step, for people and for tools.
+
+    RUN_DIR/run.json      request, times, outcome, final report, config, score
+    RUN_DIR/steps.jsonl   one JSON object per step (planner step, outcomes, verdicts, frame paths)
+    RUN_DIR/frames/*.png  the frames the monitor saw (before / during / after)
+
+``omniact report RUN_DIR`` turns a run folder into one HTML page.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Optional
+
+if TYPE_CHECKING:
+    from .actions import PlannerStep, StepFeedback
+
+__all__ = ["RunTrace", "default_runs_dir", "new_run_dir"]
+
+
+def default_runs_dir() -> Path:
+    """``$OMNIACT_RUNS_DIR``, else ``$XDG_DATA_HOME/omniact/runs`` (``~/.local/share/omniact/runs``)."""
+    env = os.environ.get("OMNIACT_RUNS_DIR")
+    if env:
+        return Path(env).expanduser()
+    base = os.environ.get("XDG_DATA_HOME") or os.path.join(os.path.expanduser("~"), ".local", "share")
+    return Path(base) / "omniact" / "runs"
+
+
+def _slug(text: str, limit: int = 40) -> str:
+    slug = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
+    return slug[:limit].rstrip("-") or "run"
+
+
+def new_run_dir(request: str, root: Optional[Path] = None) -> Path:
+    """A fresh, never-reused folder named by time and request."""
+    root = Path(root) if root is not None else default_runs_dir()
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    base = root / f"{stamp}-{_slug(request)}"
+    path, n = base, 1
+    while path.exists():
+        n += 1
+        path = base.with_name(f"{base.name}-{n}")
+    (path / "frames").mkdir(parents=True)
+    return path
+
+
+def _iso(ts: float) -> str:
+    return datetime.fromtimestamp(ts, tz=timezone.utc).isoformat(timespec="milliseconds")
+
+
+class RunTrace:
+    """Writes one run folder. Each step is appended and flushed as it ends, so a
+    run that crashes still leaves a readable trace."""
+
+    def __init__(self, run_dir: Path, request: str, *, config: Optional[dict[str, Any]] = None,
+                 task_id: Optional[str] = None) -> None:
+        self.dir = Path(run_dir)
+        (self.dir / "frames").mkdir(parents=True, exist_ok=True)
+        self.started = time.time()
+        self.meta: dict[str, Any] = {
+            "request": request, "started": _iso(self.started), "finished": None, "outcome": "running",
+            "final_report": None, "steps": 0, "config": config or {}, "task_id": task_id, "score": None,
+        }
+        self._steps = open(self.dir / "steps.jsonl", "a", encoding="utf-8")
+        self._write_meta()
+
+    def _write_meta(self) -> None:
+        tmp = self.dir / "run.json.tmp"
+        tmp.write_text(json.dumps(self.meta, indent=2, default=str) + "\n", encoding="utf-8")
+        tmp.replace(self.dir / "run.json")  # atomic: a reader never sees half a file
+
+    def save_frame(self, image: Any, name: str) -> str:
+        """Write an RGB array as PNG under frames/; returns the path relative to the run folder."""
+        from .models.images import encode_png
+
+        safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
+        rel = f"frames/{safe}.png"
+        (self.dir / rel).write_bytes(encode_png(image))
+        return rel
+
+    def step(self, *, step_number: int, t_start: float, memory_tokens: int,
+             planner_step: Optional["PlannerStep"], feedback: Optional["StepFeedback"],
+             validation_error: Optional[str] = None, extra: Optional[dict[str, Any]] = None) -> None:
+        record: dict[str, Any] = {
+            "step_number": step_number,
+            "t_start": t_start,
+            "t_end": time.time(),
+            "memory_tokens": memory_tokens,
+            "planner_step": planner_step.model_dump(mode="json") if planner_step is not None else None,
+            "validation_error": validation_error,
+            "outcomes": [o.model_dump(mode="json") for o in feedback.outcomes] if feedback is not None else [],
+        }
+        if extra:
+            record.update(extra)
+        self._steps.write(json.dumps(record, default=str) + "\n")
+        self._steps.flush()
+        self.meta["steps"] = step_number
+        self._write_meta()
+
+    def finish(self, outcome: str, final_report: Optional[str], *, score: Optional[dict[str, Any]] = None) -> None:
+        self.meta.update(finished=_iso(time.time()), outcome=outcome, final_report=final_report)
+        if score is not None:
+            self.meta["score"] = score
+        self._write_meta()
+        self._steps.close()
