@@ -152,10 +152,17 @@ def parse_deployment(data: Union[str, Mapping[str, Any]], *, source: Optional[st
     return dep
 
 
+EMBEDDED_DEFAULT = Path(__file__).with_name("deployments") / "embedded.toml"
+
+
 def load_deployment(path: Union[str, Path, None] = None) -> Deployment:
-    """Read a deployment file; ``None`` gives the embedded default deployment."""
+    """Read a deployment file; ``None`` gives a bare deployment (core skills only)
+    and ``"embedded"`` the embedded default (simulated robots and home, embedded
+    broker, offline tools, offline planner)."""
     if path is None:
         return Deployment()
+    if str(path) == "embedded":
+        path = EMBEDDED_DEFAULT
     p = Path(path).expanduser()
     try:
         text = p.read_text(encoding="utf-8")

@@ -37,5 +37,26 @@ class _Skills:
         register(GetObservation())
 
 
-drivers = _Drivers()
+class _Names:
+    @hookimpl
+    def omniact_runtime_started(self, runtime: Any) -> None:
+        """Tell planners the names this deployment's simulated scenes know."""
+        from .names import scene_names
+
+        seen: set[int] = set()
+        for device in runtime.devices.values():
+            world = getattr(device, "_world", None)
+            if world is None or id(world) in seen:
+                continue
+            seen.add(id(world))
+            for key, names in scene_names(world.scene).items():
+                bucket = runtime.world.setdefault(key, [])
+                bucket.extend(n for n in names if n not in bucket)
+
+
+class _DriversAndNames(_Drivers, _Names):
+    pass
+
+
+drivers = _DriversAndNames()
 skills = _Skills()
