@@ -151,3 +151,8 @@ def run_loop(planner: Any, request: str, registry: Any, home: HomeWorld, *,
 @pytest.fixture
 def loop() -> Callable[..., LoopTrace]:
     return run_loop
+
+
+@pytest.fixture
+def make_home() -> Callable[..., HomeWorld]:
+    return HomeWorld

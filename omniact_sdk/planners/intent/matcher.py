@@ -216,6 +216,15 @@ class IntentMatcher:
             return WildcardSlotList(name=None)
         return TextSlotList.from_tuples(pairs, allow_template=False)
 
+    @property
+    def intents(self) -> Any:
+        """The compiled hassil intents (skills and the report request)."""
+        return self._intents
+
+    @property
+    def slot_lists(self) -> dict[str, Any]:
+        return dict(self._lists)
+
     def known_names(self, skill: str, slot: str) -> list[str]:
         spec = self.fields.get(skill, {}).get(slot)
         vocab = spec.vocabulary if spec is not None else vocabulary_for(slot)
@@ -264,6 +273,28 @@ class IntentMatcher:
         return ", ".join(labels) if labels else "nothing (no skill has sentence templates)"
 
     # -- segmentation ------------------------------------------------------
+    def _split_words(self, text: str, *, max_words: int = 40) -> Optional[list[ClauseMatch]]:
+        """Cover a clause-less run of words ("go to the kitchen turn on the light")
+        with template matches, fewest pieces first; None if no full cover exists."""
+        words = text.split()
+        n = len(words)
+        if n < 4 or n > max_words:
+            return None
+        best: list[Optional[tuple[float, list[ClauseMatch]]]] = [None] * (n + 1)
+        best[n] = (0.0, [])
+        for i in range(n - 2, -1, -1):
+            for j in range(i + 2, n + 1):
+                rest = best[j]
+                if rest is None or (i == 0 and j == n):
+                    continue
+                m = self.match(" ".join(words[i:j]))
+                if m is None:
+                    continue
+                cost = 1.0 + 0.01 * len(m.wildcards) + rest[0]
+                if best[i] is None or cost < best[i][0]:  # type: ignore[index]
+                    best[i] = (cost, [m] + rest[1])
+        return best[0][1] if best[0] is not None else None
+
     def segment(self, atoms: Sequence[Atom], *, max_join: int = 4) -> list[Segment]:
         """Group atoms into clauses: as few as possible, no wildcard swallowing a
         clause that matches on its own, every unmatched atom asked about."""
@@ -280,13 +311,20 @@ class IntentMatcher:
                 m = cache[key]
                 rest = best[j]
                 assert rest is not None
+                if m is not None and m.wildcards and j - i > 1 and any(
+                        a.connector not in ("and", "") for a in atoms[i + 1:j]):
+                    m = None  # free text may contain "and" ("salt and pepper"), not a comma or "then"
                 if m is not None:
                     cost = 1.0 + 0.01 * len(m.wildcards)
                     if m.wildcards and j - i > 1:
                         cost += 1.5 * (j - i - 1)  # a wildcard reaching over a connector
                     options.append((cost + rest[0], [m] + rest[1]))
                 elif j == i + 1:
-                    options.append((100.0 + rest[0], [Unmatched(atoms[i].text, "")] + rest[1]))
+                    pieces = self._split_words(atoms[i].text)
+                    if pieces is not None:  # unpunctuated speech: clauses run together
+                        options.append((len(pieces) + 0.5 + rest[0], list(pieces) + rest[1]))
+                    else:
+                        options.append((100.0 + rest[0], [Unmatched(atoms[i].text, "")] + rest[1]))
             best[i] = min(options, key=lambda o: o[0])
         assert best[0] is not None
         out: list[Segment] = []

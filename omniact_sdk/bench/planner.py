@@ -1,0 +1,183 @@
+"""Planner benchmark: intent-matching time per request (the paper's six
+requests and their rephrasings), intent-planner overhead per closed-loop step,
+and LLM-planner overhead per step excluding model time (prompt building,
+request encoding, parsing and validation against a loopback server whose
+answer is instant). Target: <= 5 ms per step excluding model time.
+
+``omniact bench planner [--quick] [--out DIR]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import threading
+import time
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+from typing import Any, Optional
+
+DATA = Path(__file__).resolve().parents[2] / "tests" / "planners" / "data" / "requests.json"
+_FALLBACK = [
+    "Pick up the pillbox from the tray and put it into the basket.",
+    "Set the water heater's target temperature to 55°C.",
+    "Check the simple steps for organizing the dishes, turn on the light to 80% brightness, put the bowls into "
+    "the basket, and report the result.",
+    "Go to the entrance area and check whether the umbrella is still there.",
+    "Turn up the brightness of the living-room light, then go to the living room and check whether the remote "
+    "control is on the sofa.",
+    "Check whether it is going to rain today, turn on the entrance light, go to the entrance area and check "
+    "whether the umbrella is still there, then report the result to me.",
+]
+
+
+def _requests() -> list[str]:
+    if DATA.exists():
+        return [c["request"] for c in json.loads(DATA.read_text("utf-8"))["cases"]]
+    return list(_FALLBACK)
+
+
+def _ms(values: list[float]) -> dict[str, float]:
+    values = sorted(values)
+    return {"median_ms": 1000 * statistics.median(values), "p95_ms": 1000 * values[int(0.95 * (len(values) - 1))],
+            "max_ms": 1000 * values[-1], "n": len(values)}
+
+
+def bench_matching(registry: Any, requests: list[str], repeats: int) -> dict[str, float]:
+    from ..planners.intent import IntentPlanner
+
+    planner = IntentPlanner()
+    planner.parse(requests[0], registry)  # compile once, as a deployment does at start
+    times = []
+    for _ in range(repeats):
+        for r in requests:
+            t = time.perf_counter()
+            planner.parse(r, registry)
+            times.append(time.perf_counter() - t)
+    return _ms(times)
+
+
+def bench_intent_steps(registry: Any, requests: list[str], repeats: int) -> dict[str, float]:
+    """Per-step cost of the intent planner's loop after parsing (feedback absorb + next call + report)."""
+    from ..actions import CallOutcome, SkillResult, StepFeedback
+    from ..planners.base import PlanningContext
+    from ..planners.intent import IntentPlanner
+
+    planner = IntentPlanner()
+    times = []
+    for _ in range(repeats):
+        for r in requests:
+            planner.reset()
+            ctx = PlanningContext(request=r, registry=registry)
+            planner.next_step(ctx)  # first step includes parsing (timed in matching)
+            for n in range(2, 40):
+                last = planner._awaiting  # noqa: SLF001 - benchmark of this very loop
+                if last is None:
+                    break
+                step_calls = planner._plan.calls if planner._plan else []  # noqa: SLF001
+                call = step_calls[min(last[1], len(step_calls) - 1)] if step_calls else None
+                if call is not None:
+                    ctx.history.append(StepFeedback(step_number=n - 1, outcomes=[
+                        CallOutcome(call=call, result=SkillResult.success("", visible_objects=["umbrella"]))]))
+                ctx.step_number = n
+                t = time.perf_counter()
+                step = planner.next_step(ctx)
+                times.append(time.perf_counter() - t)
+                if step.next_step is None:
+                    break
+    return _ms(times)
+
+
+class _Instant(BaseHTTPRequestHandler):
+    protocol_version = "HTTP/1.1"
+    answer = b""
+
+    def log_message(self, *args: object) -> None:
+        pass
+
+    def do_POST(self) -> None:
+        self.rfile.read(int(self.headers.get("Content-Length") or 0))
+        self.send_response(200)
+        self.send_header("Content-Type", "application/json")
+        self.send_header("Content-Length", str(len(self.answer)))
+        self.end_headers()
+        self.wfile.write(self.answer)
+
+
+def bench_llm_steps(registry: Any, steps: int) -> dict[str, float]:
+    """LLM planner per step minus the time inside the HTTP call (the model's time)."""
+    from ..actions import CallOutcome, SkillCall, SkillResult, StepFeedback
+    from ..models import OpenAIChatClient
+    from ..planners.base import PlanningContext
+    from ..planners.llm import LLMPlanner
+    from ..planners.world import default_world
+
+    step = {"current_step_analysis": {"visual_state": "", "task_progress": "", "next_action_reasoning": ""},
+            "next_step": {"step_number": 1, "agent": "", "location": "", "action": "navigate_to",
+                          "action_type": "act", "parameters": {"target_location": "entrance", "with_item": "none"}},
+            "needs_human_input": False, "user_question": None}
+    _Instant.answer = json.dumps({"choices": [{"message": {"content": json.dumps(step)}, "finish_reason": "stop"}],
+                                  "usage": {"prompt_tokens": 1, "completion_tokens": 1}}).encode()
+    server = ThreadingHTTPServer(("127.0.0.1", 0), _Instant)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        client = OpenAIChatClient(f"http://127.0.0.1:{server.server_address[1]}", response_format="json_object_schema")
+        planner = LLMPlanner(client)
+        call = SkillCall(action="navigate_to", parameters={"target_location": "entrance"})
+        history = [StepFeedback(step_number=i, outcomes=[CallOutcome(call=call, result=SkillResult.success(
+            "arrived", location="entrance"), state_update="the robot is at the entrance")]) for i in range(1, 9)]
+        ctx = PlanningContext(request=_FALLBACK[5], registry=registry, world=default_world(), history=history,
+                              memory_context="User prefers short reports.\n" * 10)
+        planner.next_step(ctx)
+        overhead = []
+        for _ in range(steps):
+            t = time.perf_counter()
+            planner.next_step(ctx)
+            overhead.append(time.perf_counter() - t - planner.model_seconds)
+        return _ms(overhead)
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="omniact bench planner", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="small sizes for CI smoke")
+    parser.add_argument("--out", default="benchmarks/results", help="folder for planner.json / planner.csv")
+    parser.add_argument("--skills", choices=("standins", "installed"), default="standins",
+                        help="the paper's stand-in skills (default) or the installed plugins' skills")
+    args = parser.parse_args(argv)
+    if args.skills == "installed":
+        from ..plugins import PluginHost
+
+        registry = PluginHost().skills()
+    else:
+        from ..planners.standins import standin_registry
+
+        registry = standin_registry()
+    requests = _requests()
+    repeats = 1 if args.quick else 5
+    rows = {
+        "intent_match_per_request": bench_matching(registry, requests, repeats),
+        "intent_planner_per_step": bench_intent_steps(registry, requests, repeats),
+        "llm_planner_overhead_per_step": bench_llm_steps(registry, 20 if args.quick else 200),
+    }
+    print(f"planner benchmark ({args.skills} skills, {len(requests)} requests, target <= 5 ms per step)")
+    print(f"{'measure':32} {'median ms':>10} {'p95 ms':>8} {'max ms':>8} {'n':>6}")
+    for name, r in rows.items():
+        print(f"{name:32} {r['median_ms']:10.2f} {r['p95_ms']:8.2f} {r['max_ms']:8.2f} {r['n']:6d}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "planner.json").write_text(json.dumps({"skills": args.skills, "quick": args.quick, "results": rows},
+                                                 indent=2), encoding="utf-8")
+    with open(out / "planner.csv", "w", encoding="utf-8") as f:
+        f.write("measure,median_ms,p95_ms,max_ms,n\n")
+        for name, r in rows.items():
+            f.write(f"{name},{r['median_ms']:.3f},{r['p95_ms']:.3f},{r['max_ms']:.3f},{r['n']}\n")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
