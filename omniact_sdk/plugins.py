@@ -39,7 +39,8 @@ ENV_STRICT = "OMNIACT_STRICT_PLUGINS"
 hookimpl = pluggy.HookimplMarker("omniact")
 log = logging.getLogger("omniact.plugins")
 
-_BUILTINS = ("omniact_sdk.builtin", "omniact_sdk.memory.plugin", "omniact_sdk.planners.plugin")
+_BUILTINS = ("omniact_sdk.builtin", "omniact_sdk.memory.plugin", "omniact_sdk.planners.plugin",
+             "omniact_sdk.monitors.plugin")
 
 
 def _truthy(value: Optional[str]) -> bool:

@@ -1,0 +1,181 @@
+"""Adapter between the MuJoCo plugin and the monitor benchmark / tests.
+
+- :func:`scene_calibration`: the static calibration of a tabletop world: the
+  container footprints projected through each fixed camera's model (pose and
+  field of view, as a camera calibration would give them), the wrist camera's
+  gripper region, and each object class's nominal colour from the scene's
+  catalogue. No live state is read: containers and cameras do not move.
+- :func:`sim_rig`: a world with arm, gripper and cameras as HAL devices.
+
+Imports the plugin lazily; nothing here runs at import time.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any, Optional, Sequence
+
+from ..monitors.calibration import CameraCalibration, ObjectAppearance, SceneCalibration
+
+if TYPE_CHECKING:
+    from omniact_sim_mujoco.world import SimWorld
+
+__all__ = ["WRIST_GRIPPER_REGION", "project", "scene_calibration", "sim_rig"]
+
+#: Where a held object appears in the tabletop wrist camera (between the finger tips).
+WRIST_GRIPPER_REGION = (0.3, 0.45, 0.7, 1.0)
+_ABOVE = 0.09  # m above a container's walls still counted as "in" it (objects stand up)
+_MARGIN = 0.01  # m around a container's footprint
+
+
+def project(world: "SimWorld", camera: str, points: Sequence[Sequence[float]], width: int, height: int
+            ) -> list[tuple[float, float]]:
+    """Pixel coordinates of world points in a fixed camera (pinhole, MuJoCo's convention)."""
+    import numpy as np
+
+    m, d = world.model, world.data
+    cid = m.camera(camera).id
+    with world.lock:
+        pos = d.cam_xpos[cid].copy()
+        rot = d.cam_xmat[cid].reshape(3, 3).copy()
+    f = (height / 2) / math.tan(math.radians(float(m.cam_fovy[cid])) / 2)
+    out = []
+    for p in points:
+        c = rot.T @ (np.asarray(p, dtype=float) - pos)  # camera frame: x right, y up, looking along -z
+        z = max(-c[2], 1e-6)
+        out.append((width / 2 + f * c[0] / z, height / 2 - f * c[1] / z))
+    return out
+
+
+def _region(world: "SimWorld", camera: str, c: Any, width: int, height: int) -> Optional[tuple[float, ...]]:
+    hx, hy = c.half_x + _MARGIN, c.half_y + _MARGIN
+    top = c.floor + c.wall + _ABOVE
+    pts = [(c.x + sx * hx, c.y + sy * hy, z) for sx in (-1, 1) for sy in (-1, 1) for z in (0.0, top)]
+    px = project(world, camera, pts, width, height)
+    x0 = max(0.0, min(u for u, _ in px) / width)
+    x1 = min(1.0, max(u for u, _ in px) / width)
+    y0 = max(0.0, min(v for _, v in px) / height)
+    y1 = min(1.0, max(v for _, v in px) / height)
+    if x1 - x0 < 0.01 or y1 - y0 < 0.01:
+        return None  # out of view
+    return (round(x0, 4), round(y0, 4), round(x1, 4), round(y1, 4))
+
+
+def scene_calibration(world: "SimWorld", fixed: Sequence[str] = ("front", "side"), wrist: Sequence[str] = ("wrist",),
+                      width: int = 320, height: int = 240) -> SceneCalibration:
+    """The calibration of a tabletop world's cameras (device names = scene camera names)."""
+    from omniact_sim_mujoco.scene import KIND_ALIASES, OBJECT_KINDS
+
+    cams: dict[str, CameraCalibration] = {}
+    for cam in fixed:
+        regions = {}
+        for c in world.scene.containers:
+            r = _region(world, cam, c, width, height)
+            if r is not None:
+                regions[c.name] = r
+        cams[cam] = CameraCalibration(role="fixed", regions=regions)
+    for cam in wrist:
+        cams[cam] = CameraCalibration(role="wrist", regions={"gripper": WRIST_GRIPPER_REGION})
+    objects: dict[str, ObjectAppearance] = {}
+    for kind, spec in OBJECT_KINDS.items():
+        names = {o.name for o in world.scene.objects if o.kind == kind and o.name != kind}
+        names |= {alias for alias, k in KIND_ALIASES.items() if k == kind}
+        rgb = tuple(int(round(255 * v)) for v in spec.rgba[:3])
+        objects[kind] = ObjectAppearance(rgb=rgb, aliases=tuple(sorted(names)))  # type: ignore[arg-type]
+    return SceneCalibration(cameras=cams, objects=objects)
+
+
+def sim_rig(world: "SimWorld", cameras: Sequence[str] = ("front", "side", "wrist"), width: int = 320,
+            height: int = 240) -> dict[str, Any]:
+    """Active HAL devices on ``world``: ``arm``, ``gripper`` and one camera per name."""
+    from omniact_sim_mujoco.drivers import SimArm, SimCamera, SimCameraConfig, SimGripper
+
+    devices: dict[str, Any] = {"arm": SimArm(world=world, name="arm"), "gripper": SimGripper(world=world, name="gripper")}
+    for cam in cameras:
+        cfg = SimCameraConfig(camera=cam, width=width, height=height)
+        devices[cam] = SimCamera(cfg, world=world, name=cam)
+    for d in devices.values():
+        d.configure()
+        d.activate()
+    return devices
+
+
+def _frames(images: dict[str, Any], sim_time: float) -> dict[str, Any]:
+    import time as _time
+
+    from ..hal.camera import Frame
+
+    now = _time.monotonic()
+    return {c: Frame(image=im, timestamp=now, camera=c, sim_time=sim_time) for c, im in images.items()}
+
+
+def condition_world(world: "SimWorld", lighting: float, camera_noise: float) -> None:
+    """Apply a trial's lighting scale and camera noise from the start on."""
+    from omniact_sim_mujoco.perturb import Perturbation
+
+    if abs(lighting - 1.0) > 1e-6:
+        world.perturbations.schedule(Perturbation(kind="lighting_change", magnitude=lighting))
+    if camera_noise > 0:
+        world.perturbations.schedule(Perturbation(kind="camera_noise", magnitude=camera_noise))
+
+
+def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: int) -> dict[str, Any]:
+    """One trial as a captured episode: before / during / after frame sets, the
+    skill's result, and the oracle's label (object ends in the target)."""
+    from omniact_sim_mujoco.episodes import run_pick_episode
+    from omniact_sim_mujoco.expert import resolve_item
+    from omniact_sim_mujoco.perturb import Perturbation
+    from omniact_sim_mujoco.world import SimWorld
+
+    world = SimWorld.tabletop(trial.seed)
+    try:
+        cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
+                                width, height)
+        obj = resolve_item(world, trial.item, trial.source) or trial.item
+        condition_world(world, trial.lighting, trial.camera_noise)
+        perts = [Perturbation(**trial.perturbation)] if trial.perturbation else []
+        ep = run_pick_episode(world, trial.item, trial.source, trial.target, perturbations=perts, cameras=cameras,
+                              size=(width, height))
+        during = [_frames(f.images, f.sim_time) for f in ep.frames if f.label in ("lift", "carry", "place")]
+        return {"calibration": cal, "before": _frames(ep.frames[0].images, ep.frames[0].sim_time), "during": during,
+                "after": _frames(ep.final.images, ep.final.sim_time), "result": ep.result,
+                "label": ep.oracle.location(obj) == trial.target, "object": obj,
+                "final_location": ep.oracle.location(obj)}
+    finally:
+        world.close()
+
+
+def open_loop_pick_and_place() -> Any:
+    """``pick_and_place`` as an open-loop policy: the scripted expert with its
+    own grasp-loss check turned off, so it carries on after losing the object
+    (the VLA behaviour the paper's monitor exists for). Preemption can then
+    only come from the visual monitor."""
+    from omniact_sdk.actions import ResultCode, SkillResult
+    from omniact_sim_mujoco.drivers import SimArm, SimGripper
+    from omniact_sim_mujoco.expert import PickAndPlaceRun, resolve_item
+    from omniact_sim_mujoco.skills import PickAndPlace
+    from omniact_sim_mujoco.tabletop import container_of
+
+    class _OpenLoopRun(PickAndPlaceRun):
+        def _lost(self) -> bool:
+            return False
+
+    class OpenLoopPickAndPlace(PickAndPlace):
+        """pick_and_place without grasp sensing (open loop)."""
+
+        def execute(self, params: Any, ctx: Any) -> Any:
+            arms, grippers = ctx.devices_of(SimArm), ctx.devices_of(SimGripper)
+            if not arms or not grippers:
+                return SkillResult.failure(ResultCode.UNAVAILABLE, "needs a sim arm and gripper")
+            arm, gripper = next(iter(arms.values())), next(iter(grippers.values()))
+            if not (arm.is_active and gripper.is_active):
+                return SkillResult.failure(ResultCode.UNAVAILABLE, "arm and gripper must be active")
+            world = arm.world
+            source = params.source
+            if not source.strip():
+                obj = resolve_item(world, params.item_name)
+                source = container_of(world, obj) if obj else "table"
+            return _OpenLoopRun(world, arm, gripper, params.item_name, source, params.target, cancel=ctx.cancel,
+                                progress=ctx.progress, skill=self.name).run()
+
+    return OpenLoopPickAndPlace()

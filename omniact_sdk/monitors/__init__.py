@@ -1,0 +1,47 @@
+"""Visual monitors (paper §3.3 and appendix "Visual Monitor"): one contract,
+three tiers registered through ``omniact_register_monitors``:
+
+``fast``     OpenCV pixel tier (:class:`~omniact_sdk.monitors.fast.FastMonitor`)
+``vlm``      an OpenAI-compatible vision model (:class:`~omniact_sdk.monitors.vlm.VLMMonitor`)
+``cascade``  fast always, the VLM confirming (:class:`~omniact_sdk.monitors.cascade.CascadeMonitor`)
+
+Names resolve lazily: importing this package imports neither numpy nor OpenCV.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_LAZY = {
+    "Anomaly": "omniact_sdk.monitors.base",
+    "FrameSet": "omniact_sdk.monitors.base",
+    "Monitor": "omniact_sdk.monitors.base",
+    "MonitorError": "omniact_sdk.monitors.base",
+    "Verification": "omniact_sdk.monitors.base",
+    "WatchSession": "omniact_sdk.monitors.base",
+    "WatchTask": "omniact_sdk.monitors.base",
+    "Verdict": "omniact_sdk.monitors.verdict",
+    "VerdictParseError": "omniact_sdk.monitors.verdict",
+    "parse_verdict": "omniact_sdk.monitors.verdict",
+    "SceneCalibration": "omniact_sdk.monitors.calibration",
+    "FastMonitor": "omniact_sdk.monitors.fast",
+    "VLMMonitor": "omniact_sdk.monitors.vlm",
+    "CascadeMonitor": "omniact_sdk.monitors.cascade",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    try:
+        module = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'omniact_sdk.monitors' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

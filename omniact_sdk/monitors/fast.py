@@ -1,0 +1,409 @@
+"""The fast pixel tier (OpenCV): region-of-interest colour models and frame
+differencing, a few milliseconds per check on one core.
+
+What it decides from, per call: the object's appearance learned from the
+*before* frame inside the source region of each fixed camera; the count of
+object-like pixels in the source and target regions and, in a wrist camera,
+in the gripper region; and the grey-level difference between frames.
+
+While a pick-and-place runs (:class:`FastWatch`):
+
+- ``object_missing``: the object is not visible at the source when the call starts;
+- ``object_lost``: the wrist camera saw the object in the gripper, it is gone
+  from the gripper now, and no fixed camera sees it at the target;
+- ``object_displaced``: before it was held, the object left the spot where it
+  was learned but is still in the source region (pushed aside);
+- ``no_progress``: no fixed camera changed for ``stall_s`` seconds.
+
+After the call (:meth:`FastMonitor.verify`): achieved when the object left its
+source spot and new object-like pixels appeared in the target region.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence, Union
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from .base import Anomaly, FrameSet, Monitor, MonitorError, NullSession, Verification, WatchSession, WatchTask
+from .calibration import SceneCalibration
+from .verdict import MovedObject, Verdict
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..hal.camera import Frame
+    from .appearance import ColourModel, Prepared
+
+__all__ = ["FastMonitor", "FastMonitorSettings"]
+
+Box = tuple[int, int, int, int]
+
+
+class FastMonitorSettings(BaseModel):
+    """Thresholds of the pixel tier (fractions are of the object's learned area)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    held_min_frac: float = Field(default=0.03, gt=0, lt=1, description="gripper region fraction that means 'held'")
+    lost_frac: float = Field(default=0.2, gt=0, lt=1, description="of the peak held count: below it, gone")
+    arrive_frac: float = Field(default=0.12, gt=0, description="new object pixels at the target for 'arrived'")
+    left_frac: float = Field(default=0.5, gt=0, lt=1, description="object pixels left at its spot for 'still there'")
+    displaced_px: float = Field(default=6.0, ge=1, description="pixels the object must move to count as displaced")
+    diff_level: int = Field(default=22, ge=1, le=255, description="grey-level change that counts as changed")
+    stall_s: float = Field(default=4.0, gt=0, description="seconds without any change before 'no progress'")
+    confirm: int = Field(default=1, ge=1, le=10, description="consecutive samples that must agree on an anomaly")
+
+
+def _frame_time(f: "Frame") -> float:
+    return f.sim_time if f.sim_time is not None else f.timestamp
+
+
+@dataclass
+class _View:
+    """One fixed camera's view of the object at the start of a call."""
+
+    camera: str
+    model: "ColourModel"
+    source: Box
+    target: Optional[Box]
+    spot: Box  # the object's learned bounding box, grown a little
+    before: "Prepared"
+
+
+def _grow(box: Box, px: int, shape: tuple[int, int]) -> Box:
+    h, w = shape
+    return (max(0, box[0] - px), max(0, box[1] - px), min(w, box[2] + px), min(h, box[3] + px))
+
+
+class FastMonitor(Monitor):
+    """The OpenCV tier. ``calibration`` is a :class:`SceneCalibration`, a dict
+    or a JSON path; the other keyword options are :class:`FastMonitorSettings`."""
+
+    name = "fast"
+
+    def __init__(self, calibration: Union[SceneCalibration, Mapping[str, Any], str, None] = None, **options: Any) -> None:
+        if calibration is None:
+            raise MonitorError("the fast monitor needs a scene calibration (regions per camera, object colours); "
+                               "pass calibration=PATH or a dict, see docs/executor.md")
+        self.calibration = (calibration if isinstance(calibration, SceneCalibration)
+                            else SceneCalibration.load(calibration))  # type: ignore[arg-type]
+        self.settings = FastMonitorSettings(**options)
+
+    # -- learning ------------------------------------------------------------
+    def _views(self, task: WatchTask, before: FrameSet) -> tuple[list[_View], str]:
+        """The object's model in each fixed camera that sees it at the source."""
+        from .appearance import ColourModel, prepare
+
+        cal = self.calibration
+        app = cal.appearance(task.item)
+        if app is None:
+            return [], f"no colour model for {task.item!r} in the calibration"
+        views: list[_View] = []
+        for cam in cal.fixed_cameras():
+            frame = before.get(cam)
+            if frame is None:
+                continue
+            prep = prepare(frame.image)
+            h, w = prep.shape
+            cc = cal.cameras[cam]
+            sources = [cal.region_name(task.source)] if task.source else list(cc.regions)
+            target = cc.pixels(cal.region_name(task.target), w, h)
+            for src in sources:
+                box = cc.pixels(src, w, h)
+                if box is None or (target is not None and src == cal.region_name(task.target)):
+                    continue
+                model = ColourModel.learn(prep, box, app.rgb)
+                if model is not None:
+                    spot = _grow(model.bbox, 3, prep.shape)
+                    views.append(_View(cam, model, box, target, spot, prep))
+                    break
+        return views, "" if views else f"the {task.item} is not visible at the {task.source or 'scene'}"
+
+    # -- watching --------------------------------------------------------------
+    def begin(self, task: WatchTask, before: FrameSet) -> WatchSession:
+        if not task.is_manipulation:
+            return _StallWatch(self, before)
+        views, why = self._views(task, before)
+        return FastWatch(self, task, views, why, before)
+
+    # -- post-action check -------------------------------------------------------
+    def verify(self, task: WatchTask, before: FrameSet, during: Sequence[FrameSet], after: FrameSet) -> Verification:
+        t0 = time.perf_counter()
+        if not task.is_manipulation:
+            verdict = _scene_change_verdict(self, before, after)
+            return Verification(self.name, verdict, None, time.perf_counter() - t0)
+        views, why = self._views(task, before)
+        verdict, achieved, details = self._judge(task, views, why, after)
+        return Verification(self.name, verdict, achieved, time.perf_counter() - t0, details)
+
+    def _judge(self, task: WatchTask, views: list[_View], why: str, after: FrameSet
+               ) -> tuple[Verdict, Optional[bool], dict[str, Any]]:
+        from .appearance import prepare
+
+        s = self.settings
+        item, src, dst = task.item, task.source or "its place", task.target
+        if not views:
+            v = Verdict(observed_changes=[f"the {item} is not visible at the {src} in the before frames"],
+                        objects_remaining=[], gripper_or_arm_state="unknown",
+                        scene_change_notes=[why], action_context_used=True, contradicts_requested_action=True,
+                        state_update=f"The {item} was not seen at the {src} before the action; "
+                                     f"it is not in the {dst}.", confidence="medium")
+            return v, False, {"reason": why}
+        per_cam: dict[str, dict[str, Any]] = {}
+        best_arrived, best_left = 0.0, 1.0
+        notes: list[str] = []
+        for view in views:
+            frame = after.get(view.camera)
+            if frame is None:
+                continue
+            prep = prepare(frame.image)
+            left_here = view.model.count(prep, view.spot) / max(view.model.area, 1)
+            arrived = _arrived(view, prep, s.diff_level)
+            gain = _gain(view.before, prep)
+            if abs(gain - 1.0) > 0.15:
+                notes.append(f"{view.camera}: overall brightness changed by {100 * (1 / gain - 1):+.0f}%")
+            per_cam[view.camera] = {"left_at_source": round(left_here, 3), "arrived_at_target": round(arrived, 3),
+                                    "learned_px": view.model.area}
+            best_arrived = max(best_arrived, arrived)
+            best_left = min(best_left, left_here)
+        gone = best_left < s.left_frac
+        arrived = best_arrived >= s.arrive_frac
+        achieved = gone and arrived
+        margin = min(abs(best_arrived - s.arrive_frac) / s.arrive_frac, abs(best_left - s.left_frac) / s.left_frac)
+        confidence = "high" if margin > 0.5 else "medium" if margin > 0.2 else "low"
+        changes, moved, remaining = [], [], []
+        if gone:
+            changes.append(f"the {item} is no longer at its spot in the {src}")
+        else:
+            changes.append(f"the {item} is still visible at its spot in the {src}")
+            remaining.append(f"{item}: in the {src}")
+        if arrived:
+            changes.append(f"{item}-coloured pixels newly appear in the {dst}")
+            remaining.append(f"{item}: in the {dst}")
+        elif dst:
+            changes.append(f"no {item}-coloured change in the {dst}")
+        if gone:
+            moved.append(MovedObject(object=item, from_=src, to=dst if arrived else "unknown",
+                                     evidence="; ".join(f"{c}: {d['left_at_source']:.0%} left at the source, "
+                                                        f"{d['arrived_at_target']:.0%} new at the target"
+                                                        for c, d in per_cam.items())))
+        if achieved:
+            update = f"The {item} moved from the {src} into the {dst}."
+        elif gone:
+            update = f"The {item} left the {src} but is not visible in the {dst}; its location is unknown."
+        else:
+            update = f"The {item} is still in the {src}; the {dst} shows no {item}."
+        verdict = Verdict(observed_changes=changes, objects_moved_or_removed=moved, objects_remaining=remaining,
+                          gripper_or_arm_state=_gripper_state(self, views, after), scene_change_notes=notes,
+                          action_context_used=True, contradicts_requested_action=not achieved,
+                          state_update=update, confidence=confidence)  # type: ignore[arg-type]
+        return verdict, achieved, {"cameras": per_cam}
+
+
+def _arrived(view: _View, prep: "Prepared", level: int) -> float:
+    """New object-like pixels in the target region (where it does not overlap
+    the source region), as a fraction of the object's learned area."""
+    if view.target is None:
+        return 0.0
+    x0, y0, x1, y1 = view.target
+    new = view.model.match(prep, view.target) & _changed(view.before, prep, level)[y0:y1, x0:x1]
+    sx0, sy0, sx1, sy1 = view.source
+    ox0, oy0, ox1, oy1 = max(x0, sx0), max(y0, sy0), min(x1, sx1), min(y1, sy1)
+    if ox0 < ox1 and oy0 < oy1:  # from this camera the two places overlap: that part proves nothing
+        new[oy0 - y0:oy1 - y0, ox0 - x0:ox1 - x0] = 0
+    return float(new.sum()) / max(view.model.area, 1)
+
+
+def _changed(a: "Prepared", b: "Prepared", level: int) -> "np.ndarray":
+    """Where two frames differ, after matching their overall brightness."""
+    import numpy as np
+
+    import cv2
+
+    gain = _gain(a, b)
+    scaled = np.clip(b.gray.astype(np.float32) * gain, 0, 255).astype(np.uint8) if abs(gain - 1) > 0.02 else b.gray
+    diff = cv2.absdiff(a.gray, scaled)
+    return (diff >= level).astype(np.uint8)
+
+
+def _gain(a: "Prepared", b: "Prepared") -> float:
+    import numpy as np
+
+    mb = float(np.median(b.gray))
+    return float(np.median(a.gray)) / mb if mb > 1 else 1.0
+
+
+def _gripper_state(mon: FastMonitor, views: list[_View], frames: FrameSet) -> str:
+    from .appearance import prepare
+
+    if not views:
+        return "unknown"
+    for cam in mon.calibration.wrist_cameras():
+        f = frames.get(cam)
+        if f is None:
+            continue
+        prep = prepare(f.image)
+        h, w = prep.shape
+        box = mon.calibration.cameras[cam].pixels("gripper", w, h)
+        if box is None:
+            continue
+        frac = views[0].model.count(prep, box) / max((box[2] - box[0]) * (box[3] - box[1]), 1)
+        held = frac >= mon.settings.held_min_frac
+        return f"{cam} camera: the gripper {'holds something the colour of the object' if held else 'looks empty'}"
+    return "unknown"
+
+
+def _scene_change_verdict(mon: FastMonitor, before: FrameSet, after: FrameSet) -> Verdict:
+    from .appearance import prepare
+
+    changes = []
+    for cam, f0 in before.items():
+        f1 = after.get(cam)
+        if f1 is None:
+            continue
+        frac = float(_changed(prepare(f0.image), prepare(f1.image), mon.settings.diff_level).mean())
+        changes.append(f"{cam}: {frac:.0%} of the view changed")
+    return Verdict(observed_changes=changes or ["no frames to compare"], action_context_used=False,
+                   state_update="; ".join(changes) or "no visual evidence", confidence="low")
+
+
+class _StallWatch(WatchSession):
+    """For calls that are not pick-and-place: only 'no progress'."""
+
+    def __init__(self, mon: FastMonitor, before: FrameSet) -> None:
+        from .appearance import prepare
+
+        self.mon = mon
+        self.last = {c: prepare(f.image) for c, f in before.items()}
+        self.still_since: Optional[float] = None
+
+    def check(self, frames: FrameSet) -> Optional[Anomaly]:
+        from .appearance import prepare
+
+        moved = False
+        t = None
+        for cam, f in frames.items():
+            prep = prepare(f.image)
+            prev = self.last.get(cam)
+            self.last[cam] = prep
+            t = _frame_time(f)
+            if prev is None or float(_changed(prev, prep, self.mon.settings.diff_level).mean()) > 0.002:
+                moved = True
+        if t is None:
+            return None
+        if moved:
+            self.still_since = None
+            return None
+        if self.still_since is None:
+            self.still_since = t
+        if t - self.still_since >= self.mon.settings.stall_s:
+            return Anomaly("no_progress", f"nothing in view changed for {t - self.still_since:.1f} s", sim_time=t)
+        return None
+
+
+@dataclass
+class FastWatch(WatchSession):
+    mon: FastMonitor
+    task: WatchTask
+    views: list[_View]
+    why: str
+    before: FrameSet
+    held_peak: int = 0
+    held: bool = False
+    streak: dict[str, int] = field(default_factory=dict)
+    still_since: Optional[float] = None
+    last: dict[str, "Prepared"] = field(default_factory=dict)
+
+    def _agree(self, kind: str, now: bool) -> bool:
+        n = self.streak.get(kind, 0) + 1 if now else 0
+        self.streak[kind] = n
+        return n >= self.mon.settings.confirm
+
+    def check(self, frames: FrameSet) -> Optional[Anomaly]:
+        from .appearance import prepare
+
+        s = self.mon.settings
+        cal = self.mon.calibration
+        t = max((_frame_time(f) for f in frames.values()), default=None)
+        stamp = max((f.timestamp for f in frames.values()), default=None)
+        if not self.views:
+            return Anomaly("object_missing", self.why, sim_time=t, timestamp=stamp)
+        preps = {c: prepare(f.image) for c, f in frames.items()}
+        # Held: the wrist camera sees the object between the fingers.
+        wrist_px, wrist_area, wrist_cam = 0, 0, ""
+        for cam in cal.wrist_cameras():
+            if cam in preps:
+                h, w = preps[cam].shape
+                box = cal.cameras[cam].pixels("gripper", w, h)
+                if box is not None:
+                    wrist_cam = cam
+                    wrist_area = (box[2] - box[0]) * (box[3] - box[1])
+                    wrist_px = self.views[0].model.count(preps[cam], box)
+        if wrist_cam and wrist_px >= s.held_min_frac * wrist_area:
+            self.held = True
+        self.held_peak = max(self.held_peak, wrist_px if self.held else 0)
+        at_spot, in_source, at_target = 0.0, 0.0, 0.0
+        moving = False
+        for v in self.views:
+            prep = preps.get(v.camera)
+            if prep is None:
+                continue
+            area = max(v.model.area, 1)
+            at_spot = max(at_spot, v.model.count(prep, v.spot) / area)
+            in_source = max(in_source, v.model.count(prep, v.source) / area)
+            at_target = max(at_target, _arrived(v, prep, s.diff_level))
+            prev = self.last.get(v.camera)
+            if prev is None or float(_changed(prev, prep, s.diff_level).mean()) > 0.002:
+                moving = True
+            self.last[v.camera] = prep
+        evidence = {"wrist_px": wrist_px, "held_peak": self.held_peak, "at_spot": round(at_spot, 3),
+                    "in_source": round(in_source, 3), "at_target": round(at_target, 3)}
+        item = self.task.item
+        lost = (self.held and wrist_px < s.lost_frac * self.held_peak and at_target < s.arrive_frac)
+        if self._agree("object_lost", lost):
+            return Anomaly("object_lost", f"the {item} is no longer in the gripper and not in the {self.task.target}",
+                           camera=wrist_cam, sim_time=t, timestamp=stamp, evidence=evidence)
+        displaced = (not self.held and at_spot < s.left_frac and in_source >= s.left_frac
+                     and self._moved_away(preps))
+        if self._agree("object_displaced", displaced):
+            return Anomaly("object_displaced", f"the {item} moved away from where it was seen in the "
+                                               f"{self.task.source or 'scene'} before the gripper reached it",
+                           sim_time=t, timestamp=stamp, evidence=evidence)
+        if t is not None:
+            if moving:
+                self.still_since = None
+            else:
+                self.still_since = t if self.still_since is None else self.still_since
+                if t - self.still_since >= s.stall_s:
+                    return Anomaly("no_progress", f"nothing in view changed for {t - self.still_since:.1f} s",
+                                   sim_time=t, timestamp=stamp, evidence=evidence)
+        return None
+
+    def _moved_away(self, preps: Mapping[str, "Prepared"]) -> bool:
+        """The object's blob is found elsewhere in the source, far from its spot."""
+        import numpy as np
+
+        import cv2
+
+        for v in self.views:
+            prep = preps.get(v.camera)
+            if prep is None:
+                continue
+            x0, y0, x1, y1 = v.source
+            mask = v.model.match(prep, v.source)
+            n, _, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+            if n <= 1:
+                continue
+            best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+            if stats[best, cv2.CC_STAT_AREA] < v.model.area * self.mon.settings.left_frac:
+                continue
+            cx, cy = cents[best][0] + x0, cents[best][1] + y0
+            if ((cx - v.model.centroid[0]) ** 2 + (cy - v.model.centroid[1]) ** 2) ** 0.5 >= self.mon.settings.displaced_px:
+                return True
+        return False
+
+
+_ = NullSession  # re-exported for monitors that only verify

@@ -1,0 +1,37 @@
+"""Built-in plugin ``core.monitors``: registers the monitor tiers.
+
+``fast(calibration=..., **thresholds)``, ``vlm(base_url=..., model=..., ...)``
+and ``cascade(fast={...}, vlm={...}, confirm="always")``. Importing this module
+imports neither numpy nor OpenCV.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from ..plugins import hookimpl
+
+
+def fast(**options: Any) -> Any:
+    from .fast import FastMonitor
+
+    return FastMonitor(**options)
+
+
+def vlm(**options: Any) -> Any:
+    from .vlm import VLMMonitor
+
+    return VLMMonitor(**options)
+
+
+def cascade(**options: Any) -> Any:
+    from .cascade import CascadeMonitor
+
+    return CascadeMonitor.from_options(**options)
+
+
+@hookimpl
+def omniact_register_monitors(register: Callable[[str, Callable[..., Any]], None]) -> None:
+    register("fast", fast)
+    register("vlm", vlm)
+    register("cascade", cascade)
