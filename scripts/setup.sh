@@ -13,6 +13,8 @@ log() { printf '[setup] %s\n' "$*" >&2; }
 # -- system packages (Mosquitto for the MQTT tests) ---------------------------
 apt_pkgs=()
 command -v mosquitto >/dev/null 2>&1 || [ -x /usr/sbin/mosquitto ] || apt_pkgs+=(mosquitto)
+command -v espeak-ng >/dev/null 2>&1 || apt_pkgs+=(espeak-ng)
+command -v sox >/dev/null 2>&1 || apt_pkgs+=(sox)
 if [ ${#apt_pkgs[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     log "installing ${apt_pkgs[*]} (apt)"
@@ -20,7 +22,7 @@ if [ ${#apt_pkgs[@]} -gt 0 ]; then
     apt-get update -qq >/dev/null 2>&1 || true
     apt-get install -y -qq --no-install-recommends "${apt_pkgs[@]}" >/dev/null
   else
-    log "not root: install ${apt_pkgs[*]} yourself for the MQTT tests (they are skipped without it)"
+    log "not root: install ${apt_pkgs[*]} yourself (the MQTT and speech tests are skipped without them)"
   fi
 fi
 
@@ -41,7 +43,7 @@ fi
 
 log "installing build tools"
 "$vpy" -m pip install -q --upgrade pip setuptools wheel
-targets=(-e ".[test,cv,bench]")
+targets=(-e ".[test,cv,bench,speech]")
 for dir in plugins/*/; do
   [ -f "$dir/pyproject.toml" ] || continue
   extras=$("$vpy" - "$dir/pyproject.toml" <<'PY'

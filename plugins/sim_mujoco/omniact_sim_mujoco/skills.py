@@ -223,6 +223,10 @@ class GetObservation(Skill):
     Params = GetObservationParams
     sentences = (
         "check (whether|if) [the] {target} is [still] (there|here|present|in place)",
+        # "... is on the sofa": the place was reached by the previous step; the object is what to look for
+        "(check|see|look) (whether|if) [the] {target} is [still] (on|in|at|under|near|by|next to) [the] "
+        "(sofa|couch|armchair|table|coffee table|dining table|counter|kitchen counter|shelf|shoe rack|floor|"
+        "desk|tray|basket|umbrella stand|plant)",
         "(see|look) (whether|if) [the] {target} is [still] (there|here)",
         "(check|look at|inspect|look for) [the] {target}",
         "is [the] {target} [still] there",

@@ -60,7 +60,7 @@ class ControlLight(MqttSkill):
         "(turn|switch) [the] {device} on|action=on",
         "(turn|switch) off [the] {device}|action=off",
         "(turn|switch) [the] {device} off|action=off",
-        "(turn|switch) on [the] {device} (to|at) {brightness}[ ]%|action=on",
+        "(turn|switch) on [the] {device} (to|at) {brightness}[ ]%[ brightness]|action=on",
         "set [the] {device} [brightness] to {brightness}[ ]%|action=on",
         "set [the] brightness of [the] {device} to {brightness}[ ]%|action=on",
         "(turn up|increase|raise) [the] brightness of [the] {device}|action=brighten",
@@ -70,7 +70,7 @@ class ControlLight(MqttSkill):
         "(turn down|lower|decrease) [the] {device}['s] brightness|action=dim",
         "(dim|turn down) [the] {device}|action=dim",
         "toggle [the] {device}|action=toggle",
-        "(turn|switch) on the (light|lights) [(to|at) {brightness}[ ]%]|action=on",
+        "(turn|switch) on the (light|lights) [(to|at) {brightness}[ ]%[ brightness]]|action=on",
         "(turn|switch) off the (light|lights)|action=off",
     )
 

@@ -77,7 +77,7 @@ class HomeState(WebTool):
     sentences = (
         "(is|are) [the] {entity_id} (on|off|open|closed)",
         "(what is|what's) the (state|status|reading) of [the] {entity_id}",
-        "(check|read) [the] {entity_id} [state|status|sensor]",
+        "(check|read) [the] {entity_id} (state|status|sensor|reading)",
     )
 
     def online(self, params: Params, env: ToolEnv) -> Result:
