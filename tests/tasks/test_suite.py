@@ -129,3 +129,21 @@ def test_errors_name_the_file_task_and_field(tmp_path: Path) -> None:
         load_suite(tmp_path / "missing.json")
     with pytest.raises(KeyError, match="no task 'x'"):
         load_suite(_write(tmp_path, TINY)).task("x")
+
+
+def test_docs_cover_every_key_and_predicate() -> None:
+    """docs/tasks.md documents every field of the format, so it cannot drift."""
+    from typing import get_args
+
+    from omniact_sdk.tasks import schema
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "tasks.md").read_text(encoding="utf-8")
+    for model in (schema.Task, schema.InitialConditions, schema.RunSpec, schema.DeviceFault, schema.SimPerturbation):
+        for key in model.model_fields:
+            assert f"`{key}`" in doc, f"docs/tasks.md does not mention {model.__name__}.{key}"
+    predicates = get_args(get_args(schema.Predicate)[0])
+    for p in predicates:
+        kind = get_args(p.model_fields["type"].annotation)[0]
+        assert f"| `{kind}` |" in doc, f"docs/tasks.md has no row for predicate {kind}"
+        for key in set(p.model_fields) - {"type"}:
+            assert f"`{key}`" in doc, f"docs/tasks.md does not mention {kind}.{key}"
