@@ -308,7 +308,8 @@ class Executor:
             if watcher is not None and watcher.anomaly is not None:
                 a = watcher.anomaly
                 preemption["anomaly"] = a.as_dict()
-                preemption["detected_wall"] = a.timestamp
+                preemption["detected_wall"] = watcher.detected_at
+                preemption["frame_wall"] = a.timestamp
                 code, message = ResultCode.PREEMPTED, f"halted by the monitor: {a.message}"
             elif watcher is not None and watcher.error is not None:
                 data["monitor_error"] = watcher.error

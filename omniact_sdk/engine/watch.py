@@ -111,6 +111,7 @@ class Watcher:
         self.halter = halter
         self.frame_timeout_s = frame_timeout_s
         self.anomaly: Optional["Anomaly"] = None
+        self.detected_at: Optional[float] = None  # time.monotonic() when the check returned the anomaly
         self.error: Optional[str] = None  # the monitor failed (raised, hung, or had no frames)
         self.check_started: Optional[float] = None
         self.check_ms: list[float] = []
@@ -158,6 +159,7 @@ class Watcher:
             self.check_started = None
             self.checks += 1
             if anomaly is not None:
+                self.detected_at = time.monotonic()
                 self.anomaly = anomaly
                 self.halter.halt(f"{anomaly.kind}: {anomaly.message}")
                 return

@@ -74,10 +74,9 @@ class SceneCalibration(_Closed):
 
     def appearance(self, item: str) -> Optional[ObjectAppearance]:
         key = self.region_name(item)
-        if key in self.objects:
-            return self.objects[key]
+        keys = {key} | ({key[:-1]} if key.endswith("s") else set()) | ({key[:-2]} if key.endswith("es") else set())
         for name, app in self.objects.items():
-            if key in app.aliases or key.rstrip("s") in (name, *app.aliases):
+            if keys & {name, *app.aliases}:
                 return app
         return None
 
