@@ -95,24 +95,33 @@ def _call_text(call: dict[str, Any]) -> str:
     return f"{call.get('action', '?')}({args})"
 
 
-def _frame_label(ref: str) -> tuple[int, str, str]:
-    """(phase order, phase, rest of the name) from e.g. ``frames/0003_pick_and_place_before_front.png``."""
-    stem = Path(ref).stem
-    stem = re.sub(r"^\d+_", "", stem)
+def _frame_label(ref: str) -> tuple[tuple[int, int], str, str]:
+    """(sort key, phase, rest of the name) from a frame reference such as
+    ``frames/0003_pick_and_place_before_front.png`` or the executor's
+    ``during1_front_000042.jpg`` / ``sensory://front/42#during1``."""
+    name = ref.rsplit("#", 1)[-1] if ref.startswith("sensory://") else Path(ref).stem
+    name = re.sub(r"^\d+_", "", name)
     for i, phase in enumerate(_PHASES):
-        m = re.search(rf"(?:^|_){phase}(?:_|$)", stem)
+        m = re.search(rf"(?:^|_){phase}(\d*)(?:_|$)", name)
         if m:
-            rest = (stem[:m.start()] + " " + stem[m.end():]).replace("_", " ").strip()
-            return i, phase, rest
-    return len(_PHASES), "", stem.replace("_", " ")
+            rest = (name[:m.start()] + " " + name[m.end():]).replace("_", " ").strip()
+            if ref.startswith("sensory://"):
+                rest = ref[len("sensory://"):].split("#")[0].split("/")[0]
+            index = int(m.group(1)) if m.group(1) else 0
+            label = f"{phase} {index + 1}" if m.group(1) else phase
+            return (i, index), label, rest
+    return (len(_PHASES), 0), "", name.replace("_", " ")
 
 
 def _frames(run: RunFolder, refs: Iterable[str]) -> str:
     items = sorted(((_frame_label(r), r) for r in refs), key=lambda t: t[0][0])
     out = []
     for (_, phase, rest), ref in items:
-        path = run.frame_path(ref)
         cap = (f"<b>{escape(phase)}</b> " if phase else "") + escape(rest)
+        if ref.startswith("sensory://"):
+            out.append(f'<figure><div class="why">not saved ({escape(ref)})</div><figcaption>{cap}</figcaption></figure>')
+            continue
+        path = run.frame_path(ref)
         if path is None:
             out.append(f'<figure><div class="error">frame missing: {escape(ref)}</div><figcaption>{cap}</figcaption></figure>')
             continue

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from .evaluate import TaskScore, evaluate
 from .loader import SuiteError, load_suite, parse_suite
-from .records import CallRecord
+from .records import CallRecord, load_run
 from .schema import Suite, Task
 from .setup import RunSetup, prepare_run, snapshot_devices
 
-__all__ = ["CallRecord", "RunSetup", "Suite", "SuiteError", "Task", "TaskScore", "evaluate", "load_suite",
+__all__ = ["CallRecord", "RunSetup", "Suite", "SuiteError", "Task", "TaskScore", "evaluate", "load_run", "load_suite",
            "parse_suite", "prepare_run", "snapshot_devices"]

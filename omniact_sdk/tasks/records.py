@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 
-__all__ = ["CallRecord", "calls_from_steps", "norm", "read_steps", "spoken_from_calls", "to_plain"]
+__all__ = ["CallRecord", "calls_from_steps", "load_run", "norm", "read_steps", "spoken_from_calls", "to_plain"]
 
 #: Skill aliases a trace may carry instead of the canonical name.
 SKILL_ALIASES = {"control_ac": "control_air_conditioner"}
@@ -79,6 +79,13 @@ def read_steps(run_dir: Union[str, Path]) -> list[dict[str, Any]]:
         except ValueError:
             continue
     return out
+
+
+def load_run(run_dir: Union[str, Path]) -> dict[str, Any]:
+    """``run.json`` with the step records under ``"steps"``: what :func:`evaluate` takes as ``run``."""
+    path = Path(run_dir) / "run.json"
+    meta = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
+    return {**meta, "steps": read_steps(run_dir)}
 
 
 def calls_from_steps(steps: Iterable[Mapping[str, Any]]) -> list[CallRecord]:

@@ -112,3 +112,24 @@ def test_empty_run_renders(tmp_path: Path) -> None:
     (tmp_path / "run.json").write_text('{"request": "go to the kitchen", "outcome": "error"}')
     html = render_html(read_run_folder(tmp_path))
     assert "no steps recorded" in html and "nothing was reported" in html and "badge bad" in html
+
+
+def test_executor_frame_names_are_ordered(make_run: Callable[..., Path]) -> None:
+    """The executor's names: before_CAM_SEQ.jpg, duringN_CAM_SEQ.jpg, after_...; absolute paths inside the
+    run folder; sensory:// references when frames were not written."""
+    import json
+    import shutil
+
+    run = make_run()
+    src = run / "frames" / "0001_pick_and_place_before_front.png"
+    names = ["after_front_000009.jpg", "during1_front_000005.jpg", "before_front_000001.jpg", "during0_front_000003.jpg"]
+    for n in names:
+        shutil.copy(src, run / "frames" / n)
+    steps = (run / "steps.jsonl").read_text().splitlines()
+    first = json.loads(steps[0])
+    first["outcomes"][0]["frames"] = [str((run / "frames" / n).resolve()) for n in names] + ["sensory://wrist/7#after"]
+    (run / "steps.jsonl").write_text("\n".join([json.dumps(first), *steps[1:]]) + "\n")
+    html = render_html(read_run_folder(run))
+    step1 = html[html.index('id="step-1"'):html.index('id="step-2"')]
+    assert re.findall(r"<figcaption><b>([a-z0-9 ]+)</b>", step1) == ["before", "during 1", "during 2", "after", "after"]
+    assert step1.count("data:image/jpeg;base64,") == 4 and "not saved (sensory://wrist/7#after)" in step1

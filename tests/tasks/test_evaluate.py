@@ -196,3 +196,18 @@ def test_score_is_json() -> None:
     t = _task(PRESENCE)
     data = evaluate(t, None, _oracle(umbrella="removed"), spoken="gone").model_dump(mode="json")
     assert data["task_id"] == "t" and data["e2e"] is False and data["subtasks"][0]["checks"][0]["type"] == "spoken_presence"
+
+
+def test_a_run_folder_scores_through_load_run(tmp_path: Any) -> None:
+    import json
+
+    from omniact_sdk.tasks import load_run
+
+    steps = [{"step_number": 1, "outcomes": [
+        CallOutcome(call=SkillCall(action="speak", parameters={"message": "The umbrella is not at the entrance."}),
+                    result=SkillResult(code=ResultCode.OK)).model_dump(mode="json")]}]
+    (tmp_path / "run.json").write_text(json.dumps({"request": "r", "outcome": "done", "final_report": None}))
+    (tmp_path / "steps.jsonl").write_text("\n".join(json.dumps(s) for s in steps) + "\n{torn")
+    run = load_run(tmp_path)
+    assert run["outcome"] == "done" and len(run["steps"]) == 1
+    assert evaluate(_task(PRESENCE), run, _oracle(umbrella="removed")).e2e

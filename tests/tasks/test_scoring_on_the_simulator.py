@@ -3,6 +3,7 @@ the real skills, score from the oracle. One manipulation and one navigation run.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import pytest
@@ -10,6 +11,8 @@ import pytest
 from omniact_sdk.skills import SkillContext
 from omniact_sdk.tasks import CallRecord, evaluate, load_suite, prepare_run
 
+# MuJoCo picks its GL backend when first imported: EGL (headless) must be chosen before.
+os.environ.setdefault("MUJOCO_GL", "egl")
 pytest.importorskip("mujoco")
 pytestmark = pytest.mark.sim
 
