@@ -28,12 +28,14 @@ __all__ = ["Agent", "AgentEvent", "RunResult", "StepExecutor"]
 
 
 class StepExecutor(Protocol):
-    """What the loop needs from the execution engine."""
+    """What the loop needs from the execution engine (``omniact_sdk.engine.Executor``).
+    An ``estop`` attribute with a ``latched`` flag, if present, ends the loop."""
 
     def execute(self, step: ValidatedStep) -> StepFeedback: ...
 
-    @property
-    def estopped(self) -> bool: ...
+
+def _estopped(executor: Any) -> bool:
+    return bool(getattr(getattr(executor, "estop", None), "latched", False))
 
 
 @dataclass
@@ -115,7 +117,7 @@ class Agent:
         result = RunResult(request=request, outcome="step_limit", final_report=None, steps=0, history=history)
         try:
             for number in range(1, self.max_steps + 1):
-                if self.executor.estopped:
+                if _estopped(self.executor):
                     result.outcome = "estop"
                     break
                 t0 = time.time()

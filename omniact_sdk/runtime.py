@@ -110,6 +110,24 @@ class Runtime:
             ctx.cancel = cancel
         return ctx
 
+    def merge_world(self, names: dict[str, list[str]]) -> None:
+        """Add names (``"canonical|alias"`` entries) without duplicating what plugins
+        already contributed: an entry sharing a name with an existing one lends it
+        its aliases; an unknown one is appended."""
+        for key, entries in names.items():
+            bucket = self.world.setdefault(key, [])
+            for entry in entries:
+                new = [n.strip() for n in entry.split("|") if n.strip()]
+                hits = [i for i, old in enumerate(bucket)
+                        if {n.lower() for n in old.split("|")} & {n.lower() for n in new}]
+                if not hits:
+                    bucket.append("|".join(new))
+                    continue
+                for i in hits:
+                    have = bucket[i].split("|")
+                    lowered = {h.lower() for h in have}
+                    bucket[i] = "|".join(have + [n for n in new if n.lower() not in lowered])
+
     def world_names(self) -> dict[str, list[str]]:
         """Names for planner grounding: plugin contributions, then ``[settings.world]``
         (which replaces a key entirely)."""

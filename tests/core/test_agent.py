@@ -16,8 +16,6 @@ from omniact_sdk.trace import RunTrace, new_run_dir
 
 
 class SequentialExecutor:
-    estopped = False
-
     def __init__(self, runtime):
         self.runtime = runtime
 

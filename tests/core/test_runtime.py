@@ -86,3 +86,11 @@ def test_context_shares_devices_settings_resources():
         ctx = rt.context()
         ctx.resource("k", lambda: 42)
         assert rt.resources["k"] == 42 and ctx.settings["x"] == {"y": 1} and "cam" in ctx.devices
+
+
+def test_merge_world_adds_aliases_without_duplicates():
+    rt = _runtime("")
+    rt.world = {"objects": ["bowl 1|bowl_1|bowl", "bowl 2|bowl_2|bowl", "cup"]}
+    rt.merge_world({"objects": ["bowl", "cup|mug", "umbrella"], "places": ["entrance|entrance area"]})
+    assert rt.world["objects"] == ["bowl 1|bowl_1|bowl", "bowl 2|bowl_2|bowl", "cup|mug", "umbrella"]
+    assert rt.world["places"] == ["entrance|entrance area"]

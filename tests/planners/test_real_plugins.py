@@ -43,3 +43,15 @@ def test_paper_request_with_installed_plugins(case: dict[str, Any], real_registr
         for key, value in want["parameters"].items():
             if key in got["parameters"]:
                 assert got["parameters"][key] == value, (got, want)
+
+
+def test_plural_object_with_several_instances_becomes_one_call_each():
+    from omniact_sdk.planners.intent import IntentPlanner
+    from omniact_sdk.planners.standins import standin_registry
+
+    world = {"objects": ["bowl 1|bowl_1|bowl", "bowl 2|bowl_2|bowl", "cup"], "containers": ["basket", "table"]}
+    result = dry_run(IntentPlanner(), "put the bowls into the basket", standin_registry(), world=world)
+    picks = [c for c in result.as_json() if c["action"] == "pick_and_place"]
+    assert [c["parameters"]["item_name"] for c in picks] == ["bowl 1", "bowl 2"]
+    single = dry_run(IntentPlanner(), "put the cup into the basket", standin_registry(), world=world)
+    assert [c["parameters"]["item_name"] for c in single.as_json() if c["action"] == "pick_and_place"] == ["cup"]

@@ -101,7 +101,7 @@ class IntentPlanner:
                 if isinstance(bound, Question):
                     plan.questions.append(bound)
                 else:
-                    plan.items.append(_record(bound))
+                    plan.items.extend(_record(b) for b in _each_instance(bound, seg.slot_text, matcher.world))
         if not plan.items and not plan.questions and not plan.report_requested:
             plan.questions.append(Question(request, f"I did not understand \"{request}\". What should I do?"))
         return plan
@@ -274,6 +274,30 @@ class IntentPlanner:
                                 task_progress=("done: " + "; ".join(done)) if done else "nothing done yet",
                                 next_action_reasoning=why)
         return PlannerStep(current_step_analysis=analysis, next_step=sent)
+
+
+def _each_instance(bound: BoundIntent, said: Mapping[str, str],
+                   world: Mapping[str, Sequence[str]]) -> list[BoundIntent]:
+    """"put the bowls into the basket" with two bowls in the world: one call per
+    bowl. A plural that names a single object, or a singular, stays one call."""
+    from .matcher import plural
+
+    for slot, text in said.items():
+        words = text.lower().split()
+        while words and words[0] in ("the", "all", "both", "my"):
+            words = words[1:]
+        phrase = " ".join(words)
+        instances: list[str] = []
+        for entry in world.get("objects", []):
+            names = names_of(entry)
+            if any(plural(n.lower()) == phrase for n in names) and names[0] not in instances:
+                instances.append(names[0])
+        if len(instances) > 1 and slot in bound.call.parameters:
+            return [BoundIntent(clause=bound.clause, skill=bound.skill, context=dict(bound.context),
+                                call=bound.call.model_copy(update={
+                                    "parameters": {**bound.call.parameters, slot: name}}))
+                    for name in instances]
+    return [bound]
 
 
 def _record(bound: BoundIntent) -> ItemRecord:

@@ -47,6 +47,13 @@ class WorldRegistry:
         with self._lock:
             self._worlds[key] = world
 
+    def discard(self, key: str) -> None:
+        """Forget one world and close it (no-op for an unknown key)."""
+        with self._lock:
+            world = self._worlds.pop(key, None)
+        if world is not None:
+            world.close()
+
     def names(self) -> list[str]:
         return sorted(self._worlds)
 

@@ -1,0 +1,178 @@
+"""Run suite tasks end to end on the simulator and score them.
+
+One run = a fresh simulated world built from the run's scene (seed, initial
+conditions), its perturbations armed, a fresh simulated household in the run's
+initial device states (with its device faults), a session of the chosen
+configuration, the agent handling the request, then the oracle, the device
+states and the recorded calls scored by :func:`evaluate`.
+
+Configurations (the paper's comparison; all share planner and skills):
+
+``full``        monitor + reflective memory + step-wise replanning
+``no_monitor``  step-wise planning without visual preemption or post-checks (SayCan-like)
+``open_loop``   plan once, execute blind (Code-as-Policies-like)
+
+The MQTT broker (embedded, in-process) is started once per runner and shared.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable, Optional
+
+from .evaluate import TaskScore, evaluate
+from .records import load_run
+from .schema import Suite, Task
+from .setup import prepare_run, snapshot_devices
+
+if TYPE_CHECKING:
+    from ..agent import AgentEvent, RunResult
+
+log = logging.getLogger("omniact.tasks.runner")
+
+CONFIGS = ("full", "no_monitor", "open_loop")
+
+__all__ = ["CONFIGS", "RunRecord", "TaskRunner"]
+
+
+@dataclass
+class RunRecord:
+    task_id: str
+    platform: str
+    level: str
+    run: int
+    perturbed: bool
+    config: str
+    score: TaskScore
+    outcome: str
+    run_dir: Optional[str]
+    wall_s: float
+    final_report: Optional[str]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"task_id": self.task_id, "platform": self.platform, "level": self.level, "run": self.run,
+                "perturbed": self.perturbed, "config": self.config, "e2e": self.score.e2e,
+                "sub": self.score.sub, "outcome": self.outcome, "run_dir": self.run_dir,
+                "wall_s": round(self.wall_s, 3), "final_report": self.final_report}
+
+
+def _devices_for(platform: str, world_key: str) -> dict[str, Any]:
+    cam = {"width": 320, "height": 240}
+    if platform == "manipulation":
+        return {
+            "arm": {"driver": "sim_mujoco.arm", "config": {"world": world_key}},
+            "gripper": {"driver": "sim_mujoco.gripper", "config": {"world": world_key}},
+            "front": {"driver": "sim_mujoco.camera", "config": {"world": world_key, "camera": "front", **cam}},
+            "side": {"driver": "sim_mujoco.camera", "config": {"world": world_key, "camera": "side", **cam}},
+            "wrist": {"driver": "sim_mujoco.camera", "config": {"world": world_key, "camera": "wrist", **cam}},
+        }
+    return {
+        "base": {"driver": "sim_mujoco.base", "config": {"world": world_key}},
+        "head": {"driver": "sim_mujoco.camera",
+                 "config": {"world": world_key, "scene": "home", "camera": "base_camera", **cam}},
+    }
+
+
+class TaskRunner:
+    """Runs tasks of a suite; use as a context manager (it owns the broker)."""
+
+    def __init__(self, suite: Suite, *, config: str = "full", runs_root: Optional[Path] = None,
+                 on_event: Optional[Callable[["AgentEvent"], None]] = None,
+                 monitor: Optional[dict[str, Any]] = None, max_steps: int = 30) -> None:
+        if config not in CONFIGS:
+            raise ValueError(f"unknown configuration {config!r}; choose one of {', '.join(CONFIGS)}")
+        self.suite = suite
+        self.config = config
+        self.runs_root = Path(runs_root) if runs_root is not None else None
+        self.on_event = on_event
+        self.monitor_section = monitor
+        self.max_steps = max_steps
+        self._broker: Any = None
+
+    def __enter__(self) -> "TaskRunner":
+        from omniact_iot_mqtt.embedded import EmbeddedBroker
+
+        self._broker = EmbeddedBroker(port=0).start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._broker is not None:
+            self._broker.stop()
+            self._broker = None
+
+    # -- one run ----------------------------------------------------------------
+    def deployment(self, task: Task, world_key: str, prefix: str) -> Any:
+        from ..config import parse_deployment
+
+        data: dict[str, Any] = {
+            "name": f"suite-{self.suite.name}",
+            "devices": _devices_for(task.platform, world_key),
+            "settings": {
+                "mqtt": {"url": self._broker.url, "discovery_prefix": f"{prefix}_ha",
+                         "zigbee2mqtt_base_topic": f"{prefix}_z2m",
+                         # "turn on the light" at the UR5e desk means its reading light (paper setup)
+                         **({"default_light": "Reading Desk Light"} if task.platform == "manipulation" else {})},
+                "web_tools": {"provider": "offline"},
+            },
+            "planner": {"name": "open_loop" if self.config == "open_loop" else "intent"},
+            "memory": {"backend": "memory"},
+        }
+        if self.monitor_section is not None:
+            data["monitor"] = self.monitor_section
+        return parse_deployment(data, source=f"suite {self.suite.name} task {task.id}")
+
+    def run(self, task: Task, index: int) -> RunRecord:
+        from omniact_iot_mqtt.simulators import SimulatedHome
+        from omniact_sim_mujoco.registry import default_registry
+        from omniact_sim_mujoco.world import SimWorld
+
+        from ..session import Session
+
+        if self._broker is None:
+            raise RuntimeError("use TaskRunner as a context manager")
+        t0 = time.monotonic()
+        setup = prepare_run(task, index)
+        tag = uuid.uuid4().hex[:8]
+        world_key = f"task-{task.id}-{index}-{tag}"
+        world = SimWorld(setup.scene(), seed=setup.seed)
+        registry = default_registry()
+        registry.put(world_key, world)
+        home = SimulatedHome(self._broker.url, devices=setup.devices(), discovery_prefix=f"r{tag}_ha",
+                             zigbee2mqtt_base_topic=f"r{tag}_z2m").start()
+        session: Optional[Session] = None
+        try:
+            setup.inject_faults(home)
+            setup.schedule(world)
+            session = Session(self.deployment(task, world_key, f"r{tag}"), monitor=self.config == "full",
+                              runs_root=self.runs_root, on_event=self.on_event, max_steps=self.max_steps)
+            session.start()
+            if self.suite.world is not None:  # the suite's aliases, on top of what the scene itself is called
+                session.runtime.merge_world({k: v for k, v in self.suite.world.model_dump().items() if v})
+            result = session.handle(task.request, task_id=task.id,
+                                    config={"suite": self.suite.name, "run": index, "configuration": self.config,
+                                            "perturbed": setup.perturbed, "seed": setup.seed})
+            score = self._score(task, result, world, home)
+        finally:
+            if session is not None:
+                session.close()
+            home.stop()
+            registry.discard(world_key)
+        return RunRecord(task_id=task.id, platform=task.platform, level=task.level, run=index,
+                         perturbed=setup.perturbed, config=self.config, score=score, outcome=result.outcome,
+                         run_dir=result.run_dir, wall_s=time.monotonic() - t0, final_report=result.final_report)
+
+    def _score(self, task: Task, result: "RunResult", world: Any, home: Any) -> TaskScore:
+        run = load_run(result.run_dir) if result.run_dir else {"outcome": result.outcome,
+                                                               "final_report": result.final_report}
+        score = evaluate(task, run, world.oracle(), snapshot_devices(home))
+        if result.run_dir:
+            path = Path(result.run_dir) / "run.json"
+            meta = json.loads(path.read_text())
+            meta["score"] = score.model_dump(mode="json")
+            path.write_text(json.dumps(meta, indent=2) + "\n")
+        return score
