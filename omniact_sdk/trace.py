@@ -94,7 +94,8 @@ class RunTrace:
             "memory_tokens": memory_tokens,
             "planner_step": planner_step.model_dump(mode="json") if planner_step is not None else None,
             "validation_error": validation_error,
-            "outcomes": [o.model_dump(mode="json") for o in feedback.outcomes] if feedback is not None else [],
+            "outcomes": [self._relative_frames(o.model_dump(mode="json")) for o in feedback.outcomes]
+            if feedback is not None else [],
         }
         if extra:
             record.update(extra)
@@ -102,6 +103,19 @@ class RunTrace:
         self._steps.flush()
         self.meta["steps"] = step_number
         self._write_meta()
+
+    def _relative_frames(self, outcome: dict[str, Any]) -> dict[str, Any]:
+        # Frames the executor wrote into this run folder are referenced relative to it,
+        # so the folder can be moved or archived.
+        root = self.dir.resolve()
+        refs = []
+        for ref in outcome.get("frames") or []:
+            try:
+                refs.append(Path(ref).resolve().relative_to(root).as_posix())
+            except (ValueError, OSError):
+                refs.append(ref)
+        outcome["frames"] = refs
+        return outcome
 
     def finish(self, outcome: str, final_report: Optional[str], *, score: Optional[dict[str, Any]] = None) -> None:
         self.meta.update(finished=_iso(time.time()), outcome=outcome, final_report=final_report)

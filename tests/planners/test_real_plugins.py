@@ -55,3 +55,26 @@ def test_plural_object_with_several_instances_becomes_one_call_each():
     assert [c["parameters"]["item_name"] for c in picks] == ["bowl 1", "bowl 2"]
     single = dry_run(IntentPlanner(), "put the cup into the basket", standin_registry(), world=world)
     assert [c["parameters"]["item_name"] for c in single.as_json() if c["action"] == "pick_and_place"] == ["cup"]
+
+
+def test_cyber_timeout_is_retried_once_then_reported():
+    from omniact_sdk.actions import CallOutcome, ResultCode, SkillResult, StepFeedback
+    from omniact_sdk.planners.base import PlanningContext
+    from omniact_sdk.planners.intent import IntentPlanner
+    from omniact_sdk.planners.standins import standin_registry
+
+    registry = standin_registry()
+    planner = IntentPlanner()
+    ctx = PlanningContext(request="turn on the entrance light", registry=registry)
+    actions = []
+    for _ in range(6):
+        step = planner.next_step(ctx)
+        if step.next_step is None:
+            break
+        call = step.calls[0]
+        actions.append(call.action)
+        code = ResultCode.TIMEOUT if call.action == "control_light" else ResultCode.OK
+        ctx.history.append(StepFeedback(outcomes=[CallOutcome(call=call, result=SkillResult(code=code))]))
+        ctx.step_number += 1
+    assert actions[:2] == ["control_light", "control_light"]  # one retry, no observation in between
+    assert actions.count("control_light") == 2

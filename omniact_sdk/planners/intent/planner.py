@@ -26,6 +26,8 @@ if TYPE_CHECKING:
 #: Result codes of a physical step worth another attempt (transient or recoverable).
 RETRYABLE = frozenset({ResultCode.FAILED, ResultCode.PREEMPTED, ResultCode.TIMEOUT, ResultCode.MISMATCH,
                        ResultCode.ERROR})
+# A device that missed or garbled one command usually takes the same command again.
+CYBER_RETRYABLE = frozenset({ResultCode.TIMEOUT, ResultCode.MISMATCH})
 DEFAULTS: dict[str, Any] = {"with_item": "none", "pick_and_place.source": "table"}
 REPORT_POLICIES = ("auto", "requested", "always", "never")
 
@@ -58,13 +60,14 @@ class IntentPlanner:
 
     def __init__(self, *, world: Optional[Mapping[str, Sequence[str]]] = None, max_retries: int = 2,
                  defaults: Optional[Mapping[str, Any]] = None, report: str = "auto", reobserve: bool = True,
-                 report_sentences: Sequence[str] = REPORT_SENTENCES) -> None:
+                 report_sentences: Sequence[str] = REPORT_SENTENCES, cyber_retries: int = 1) -> None:
         if report not in REPORT_POLICIES:
             raise ValueError(f"report must be one of {', '.join(REPORT_POLICIES)}, not {report!r}")
         if max_retries < 0:
             raise ValueError("max_retries must be >= 0")
         self.world = {k: list(v) for k, v in (world or default_world()).items()}
         self.max_retries = max_retries
+        self.cyber_retries = max(0, cyber_retries)
         self.defaults = {**DEFAULTS, **dict(defaults or {})}
         self.report_policy = report
         self.reobserve = reobserve
@@ -192,6 +195,11 @@ class IntentPlanner:
                 and item.attempts <= self.max_retries):
             self._retry = index
             self._reobserved = False
+            return
+        if (not is_physical(item.skill) and code in CYBER_RETRYABLE and feedback.error is None
+                and item.attempts <= self.cyber_retries):
+            self._retry = index
+            self._reobserved = True  # nothing to look at: send the command again
             return
         item.status = "failed"
         self._retry = None
