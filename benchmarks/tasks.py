@@ -1,0 +1,6 @@
+"""The task suite per configuration: `python benchmarks/tasks.py [--quick]` (same as `omniact bench tasks`)."""
+import sys
+
+from omniact_sdk.bench.tasks import main
+
+sys.exit(main())
