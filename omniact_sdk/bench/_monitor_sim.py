@@ -179,3 +179,45 @@ def open_loop_pick_and_place() -> Any:
                                 progress=ctx.progress, skill=self.name).run()
 
     return OpenLoopPickAndPlace()
+
+
+def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, rate_hz: float,
+                   monitor_factory: Any) -> dict[str, Any]:
+    """One trial run live through the executor in real time (sim time follows
+    wall time, so the monitor's wall-clock rate means what it says), with the
+    open-loop skill. Returns the outcome and the preemption latency: the
+    perturbation's onset (sim time) to the devices halted (sim time)."""
+    from omniact_sim_mujoco.perturb import Perturbation
+    from omniact_sim_mujoco.world import SimWorld
+
+    from ..engine import Executor, ExecutorSettings
+    from ..skills import SkillRegistry
+
+    world = SimWorld.tabletop(trial.seed, realtime_factor=1.0)
+    devices = sim_rig(world, cameras, width, height)
+    try:
+        cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
+                                width, height)
+        condition_world(world, trial.lighting, trial.camera_noise)
+        if trial.perturbation:
+            world.perturbations.schedule(Perturbation(**trial.perturbation))
+        reg = SkillRegistry()
+        reg.register(open_loop_pick_and_place())
+        step = reg.validate_step({"next_step": {"action": "pick_and_place", "parameters": {
+            "item_name": trial.item, "source": trial.source, "target": trial.target}}})
+        with Executor(devices, monitor=monitor_factory(cal), clock=lambda: world.time,
+                      config=ExecutorSettings(monitor_rate_hz=rate_hz, verify=False)) as ex:
+            out = ex.execute(step).outcomes[0]
+        pre = out.result.data.get("preemption") or {}
+        kinds = {"remove_object", "slip_after_lift", "displace_before_grasp"}
+        onset = next((e.sim_time for e in world.oracle().perturbations if e.kind in kinds), None)
+        halted = pre.get("halted_clock")
+        latency = (halted - onset) * 1000 if (halted is not None and onset is not None and halted >= onset) else None
+        return {"code": out.result.code.value, "preempted": out.result.code.value == "PREEMPTED",
+                "anomaly": (pre.get("anomaly") or {}).get("kind"), "onset_sim": onset, "halted_sim": halted,
+                "preemption_ms": latency, "checks": (out.result.data.get("monitor") or {}).get("checks"),
+                "check_ms_median": (out.result.data.get("monitor") or {}).get("check_ms_median")}
+    finally:
+        for d in devices.values():
+            d.shutdown()
+        world.close()

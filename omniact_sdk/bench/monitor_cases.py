@@ -97,9 +97,14 @@ def generate(name: str, n: int, *, seed: int, varied: bool, preempt_every: int =
     Nominal runs that fail on their own become the natural failures."""
     rng = random.Random(f"monitor-trials:{name}:{seed}")
     trials = []
+    seen: dict[Optional[str], int] = {}
     for i in range(n):
         failure = None if i % 2 == 0 else FAILURES[(i // 2) % len(FAILURES)]
-        preempt = bool(preempt_every) and failure in ("remove_object", "slip_after_lift") and (i // 2) % preempt_every == 0
+        k = seen[failure] = seen.get(failure, -1) + 1
+        # Live runs: the failures a monitor must preempt, and some nominal runs to count false preemptions.
+        preempt = bool(preempt_every) and (
+            (failure in ("remove_object", "slip_after_lift") and k % preempt_every == 0)
+            or (failure is None and k % (5 * preempt_every) == 0))
         trials.append(_trial(rng, f"{name}-{i:03d}", failure, varied, preempt))
     desc = (f"{n} sim pick-and-place trials: {n - n // 2} nominal, {n // 2} perturbed "
             f"({', '.join(FAILURES)}){'; varied seeds, object classes, lighting and camera noise' if varied else ''}")

@@ -98,6 +98,10 @@ class Executor:
         if missing:
             raise ValueError(f"frame sources {missing} are not camera devices of this executor; "
                              f"cameras: {[n for n, d in self.devices.items() if isinstance(d, Camera)]}")
+        unknown = sorted({n for names in self.config.halt_devices.values() for n in names} - set(self.devices))
+        if unknown:
+            raise ValueError(f"halt_devices names devices this executor does not have: {unknown}; "
+                             f"devices: {sorted(self.devices)}")
         self.pump = FramePump({n: self.devices[n] for n in names}, self.sensory, self.config.monitor_rate_hz)  # type: ignore[misc]
         self.estop = EmergencyStop()
         self._pool = cf.ThreadPoolExecutor(max_workers=self.config.max_workers, thread_name_prefix="omniact-skill")

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence, Union
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from .base import Anomaly, FrameSet, Monitor, MonitorError, NullSession, Verification, WatchSession, WatchTask
+from .base import Anomaly, FrameSet, Monitor, MonitorError, Verification, WatchSession, WatchTask
 from .calibration import SceneCalibration
 from .verdict import MovedObject, Verdict
 
@@ -48,7 +48,7 @@ class FastMonitorSettings(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     held_min_frac: float = Field(default=0.03, gt=0, lt=1, description="gripper region fraction that means 'held'")
-    lost_frac: float = Field(default=0.2, gt=0, lt=1, description="of the peak held count: below it, gone")
+    lost_frac: float = Field(default=0.45, gt=0, lt=1, description="of the peak held count: below it, gone")
     arrive_frac: float = Field(default=0.12, gt=0, description="new object pixels at the target for 'arrived'")
     left_frac: float = Field(default=0.5, gt=0, lt=1, description="object pixels left at its spot for 'still there'")
     displaced_px: float = Field(default=6.0, ge=1, description="pixels the object must move to count as displaced")
@@ -405,5 +405,3 @@ class FastWatch(WatchSession):
                 return True
         return False
 
-
-_ = NullSession  # re-exported for monitors that only verify

@@ -1,0 +1,210 @@
+"""Monitor benchmark (``omniact bench monitor``): verification accuracy and
+latency per monitor, and preemption latency, on sim pick-and-place trials.
+
+Each trial is run in the MuJoCo tabletop (as fast as it goes) with frames
+captured before, during and after; the evaluation oracle labels it (positive =
+the object ends in the target, the paper's "expected post-action state
+achieved"); every monitor then judges the same frames without the oracle.
+Trials marked ``preempt`` are also run live through the executor in real
+time with the open-loop skill and the fast monitor at ``--rate`` Hz; the
+preemption latency is the perturbation's onset to the devices halted, both in
+sim time.
+
+Writes under ``--out``: ``monitor.json`` (the extended set; ``--quick``:
+``monitor_quick.json``; ``--set balanced20``: ``monitor_balanced20.json``)
+with exactly the keys of the issue, ``<same>_details.json`` and
+``<same>_trials.csv`` (one row per trial).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable, Optional, Sequence
+
+__all__ = ["main"]
+
+
+def _pct(values: Sequence[float], q: float) -> Optional[float]:
+    if not values:
+        return None
+    vs = sorted(values)
+    k = (len(vs) - 1) * q
+    lo, hi = int(k), min(int(k) + 1, len(vs) - 1)
+    return vs[lo] + (vs[hi] - vs[lo]) * (k - lo)
+
+
+def _r(v: Optional[float], nd: int = 2) -> Optional[float]:
+    return None if v is None else round(v, nd)
+
+
+def _scores(rows: list[dict[str, Any]], name: str) -> dict[str, Any]:
+    tp = sum(1 for r in rows if r["label"] and r[f"{name}_achieved"] is True)
+    fn = sum(1 for r in rows if r["label"] and r[f"{name}_achieved"] is not True)
+    fp = sum(1 for r in rows if not r["label"] and r[f"{name}_achieved"] is True)
+    tn = sum(1 for r in rows if not r["label"] and r[f"{name}_achieved"] is not True)
+    f1 = 2 * tp / (2 * tp + fp + fn) if tp else 0.0
+    lat = [r[f"{name}_ms"] for r in rows if r.get(f"{name}_ms") is not None]
+    return {"tp": tp, "fn": fn, "fp": fp, "tn": tn, "f1": round(f1, 4),
+            "latency_ms_median": _r(_pct(lat, 0.5), 3), "latency_ms_p95": _r(_pct(lat, 0.95), 3)}
+
+
+def _monitors(args: argparse.Namespace) -> dict[str, Callable[[Any], Any]]:
+    from ..monitors.cascade import CascadeMonitor
+    from ..monitors.fast import FastMonitor
+    from ..monitors.vlm import VLMMonitor
+
+    out: dict[str, Callable[[Any], Any]] = {"fast": lambda cal: FastMonitor(cal)}
+    if args.vlm_url:
+        def vlm(cal: Any) -> Any:
+            return VLMMonitor(base_url=args.vlm_url, model=args.vlm_model, timeout=args.vlm_timeout)
+
+        out["vlm"] = vlm
+        out["cascade"] = lambda cal: CascadeMonitor(FastMonitor(cal), vlm(cal), confirm="always")
+    return out
+
+
+def _select(args: argparse.Namespace) -> tuple[Any, str]:
+    from .monitor_cases import generate, load_trials
+
+    if args.trials:
+        ts = load_trials(args.trials)
+        return ts, f"monitor_{Path(args.trials).stem}.json"
+    name = "quick" if args.quick else args.set
+    builtin = {"balanced20": (20, 1, False, 1), "extended": (240, 2, True, 2), "quick": (8, 3, True, 1)}
+    n, seed, varied, every = builtin[name]
+    ts = generate(name, n, seed=seed, varied=varied, preempt_every=every)
+    return ts, "monitor.json" if name == "extended" else f"monitor_{name}.json"
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    p = argparse.ArgumentParser(prog="omniact bench monitor", description=__doc__.split("\n\n")[0])
+    p.add_argument("--quick", action="store_true", help="8 trials, 3 of them live (CI smoke, under a minute or two)")
+    p.add_argument("--set", choices=["extended", "balanced20"], default="extended", help="built-in trial set")
+    p.add_argument("--trials", help="a trial file (JSON, see omniact_sdk/bench/monitor_cases.py)")
+    p.add_argument("--out", default="benchmarks/results", help="results folder")
+    p.add_argument("--rate", type=float, default=10.0, help="monitor rate of the live runs (Hz)")
+    p.add_argument("--no-live", action="store_true", help="skip the live preemption runs")
+    p.add_argument("--limit", type=int, default=0, help="run only the first N trials")
+    p.add_argument("--vlm-url", default=os.environ.get("OMNIACT_VLM_URL", ""),
+                   help="OpenAI-compatible vision endpoint: adds the vlm and cascade monitors")
+    p.add_argument("--vlm-model", default="default")
+    p.add_argument("--vlm-timeout", type=float, default=30.0)
+    args = p.parse_args(argv)
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    try:
+        from . import _monitor_sim as sim
+    except ImportError as exc:  # pragma: no cover - message for users without the plugin
+        print(f"the monitor benchmark needs the MuJoCo plugin: pip install -e plugins/sim_mujoco ({exc})")
+        return 2
+    ts, fname = _select(args)
+    trials = ts.trials[: args.limit] if args.limit else ts.trials
+    monitors = _monitors(args)
+    from ..monitors.base import WatchTask
+
+    rows: list[dict[str, Any]] = []
+    t_all = time.perf_counter()
+    print(f"monitor benchmark: {ts.name}, {len(trials)} trials, monitors: {', '.join(monitors)}", flush=True)
+    for i, trial in enumerate(trials):
+        rec = sim.run_offline_trial(trial, ts.cameras, ts.width, ts.height)
+        task = WatchTask("pick_and_place", {"item_name": trial.item, "source": trial.source, "target": trial.target})
+        row: dict[str, Any] = {"id": trial.id, "seed": trial.seed, "item": trial.item, "source": trial.source,
+                               "target": trial.target, "perturbation": (trial.perturbation or {}).get("kind", ""),
+                               "lighting": trial.lighting, "camera_noise": trial.camera_noise,
+                               "skill_code": rec["result"].code.value, "final_location": rec["final_location"],
+                               "label": rec["label"]}
+        for name, factory in monitors.items():
+            mon = factory(rec["calibration"])
+            if i == 0:  # first OpenCV / HTTP call pays one-off set-up costs; not a check
+                try:
+                    mon.verify(task, rec["before"], rec["during"], rec["after"])
+                except Exception:
+                    pass
+            try:
+                ver = mon.verify(task, rec["before"], rec["during"], rec["after"])
+                row[f"{name}_achieved"], row[f"{name}_ms"] = ver.achieved, ver.latency_s * 1000
+                row[f"{name}_state_update"] = ver.verdict.state_update
+            except Exception as exc:  # a failed check counts as "not achieved"; it is listed
+                row[f"{name}_achieved"], row[f"{name}_ms"] = None, None
+                row[f"{name}_error"] = f"{type(exc).__name__}: {exc}"
+        rows.append(row)
+        mark = "ok" if row["fast_achieved"] is row["label"] else "MISS"
+        print(f"  {trial.id:>16} {trial.item:>8} {trial.source:>6}->{trial.target:<6} "
+              f"{row['perturbation'] or 'nominal':<22} label={int(row['label'])} fast={row['fast_achieved']!s:<5} "
+              f"{row['fast_ms'] or 0:6.1f} ms {mark}", flush=True)
+    live: list[dict[str, Any]] = []
+    if not args.no_live:
+        from ..monitors.fast import FastMonitor
+
+        for trial in [t for t in trials if t.preempt]:
+            res = sim.run_live_trial(trial, ts.cameras, ts.width, ts.height, args.rate, lambda cal: FastMonitor(cal))
+            res.update(id=trial.id, perturbation=(trial.perturbation or {}).get("kind", ""))
+            live.append(res)
+            print(f"  live {trial.id:>16} {res['perturbation'] or 'nominal':<16} {res['code']:<10} "
+                  f"anomaly={res['anomaly']} latency={_r(res['preemption_ms'], 1)} ms", flush=True)
+    perturbed = [r for r in live if r["perturbation"]]
+    lat = [r["preemption_ms"] for r in perturbed if r["preempted"] and r["preemption_ms"] is not None]
+    result = {
+        "monitors": {name: _scores(rows, name) for name in monitors},
+        "preemption_ms_median": _r(_pct(lat, 0.5), 1),
+        "preemption_ms_p95": _r(_pct(lat, 0.95), 1),
+        "trials": len(rows),
+    }
+    nominal_live = [r for r in live if not r["perturbation"]]
+    # Halted before the perturbation fired: a false alarm, not a detection.
+    early = [r for r in perturbed if r["preempted"] and r["preemption_ms"] is None]
+    details = {
+        "set": ts.name, "description": ts.description, "monitor_rate_hz": args.rate,
+        "positives": sum(r["label"] for r in rows), "negatives": sum(not r["label"] for r in rows),
+        "natural_failures": sum(1 for r in rows if not r["perturbation"] and not r["label"]),
+        "live_runs": len(live),
+        "preempted": f"{len(lat)}/{len(perturbed)} perturbed live runs halted after the onset",
+        "not_preempted": [r["id"] for r in perturbed if not r["preempted"]],
+        "false_preemptions": f"{sum(r['preempted'] for r in nominal_live)}/{len(nominal_live)} nominal live runs, "
+                             f"{len(early)}/{len(perturbed)} perturbed live runs halted before the onset",
+        "watch_check_ms_median": _r(statistics.median([r["check_ms_median"] for r in live if r["check_ms_median"]]), 3)
+        if any(r["check_ms_median"] for r in live) else None,
+        "preemption_ms_max": _r(max(lat), 1) if lat else None,
+        "preemption_by_perturbation": {
+            k: {"median": _r(_pct(v, 0.5), 1), "p95": _r(_pct(v, 0.95), 1), "n": len(v)}
+            for k in sorted({r["perturbation"] for r in perturbed})
+            for v in [[r["preemption_ms"] for r in perturbed if r["perturbation"] == k and r["preempted"]
+                       and r["preemption_ms"] is not None]]},
+        "by_perturbation": {k or "nominal": {"n": sum(1 for r in rows if r["perturbation"] == k),
+                                             "fast_correct": sum(1 for r in rows if r["perturbation"] == k and
+                                                                 r["fast_achieved"] is r["label"])}
+                            for k in sorted({r["perturbation"] for r in rows})},
+        "live": live, "wall_s": round(time.perf_counter() - t_all, 1), "machine": f"{os.cpu_count()} cores",
+        "errors": [{"id": r["id"], **{k: v for k, v in r.items() if k.endswith("_error")}}
+                   for r in rows if any(k.endswith("_error") for k in r)],
+    }
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / fname).write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    stem = fname[:-5]
+    (out / f"{stem}_details.json").write_text(json.dumps(details, indent=2) + "\n", encoding="utf-8")
+    with open(out / f"{stem}_trials.csv", "w", newline="", encoding="utf-8") as fh:
+        keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in rows[0], k)) if rows else []
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (round(v, 3) if isinstance(v, float) else v) for k, v in r.items()})
+    print(f"\n{'monitor':<10}{'TP':>4}{'FN':>4}{'FP':>4}{'TN':>4}{'F1':>8}{'median ms':>11}{'p95 ms':>9}")
+    for name, s in result["monitors"].items():
+        print(f"{name:<10}{s['tp']:>4}{s['fn']:>4}{s['fp']:>4}{s['tn']:>4}{s['f1']:>8.3f}"
+              f"{s['latency_ms_median'] or 0:>11.2f}{s['latency_ms_p95'] or 0:>9.2f}")
+    print(f"preemption (onset -> halted, sim time, {args.rate:g} Hz): median {result['preemption_ms_median']} ms, "
+          f"p95 {result['preemption_ms_p95']} ms; {details['preempted']}; false preemptions "
+          f"{details['false_preemptions']}")
+    print(f"wrote {out / fname}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
