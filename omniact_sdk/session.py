@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Optional
 
 from .agent import Agent, AgentEvent, RunResult
-from .config import Deployment
+from .config import Deployment, section
 from .runtime import Runtime
 from .trace import RunTrace, new_run_dir
 
@@ -62,10 +62,8 @@ class Session:
             self.memory.add_skill_priors(rt.registry)
             planner = self._planner_arg
             self.planner = rt.make_planner(planner) if planner is None or isinstance(planner, str) else planner
-            monitor_options = dict(self.deployment.monitor.options)
-            executor_options = monitor_options.pop("executor", {})
-            monitor = rt.make_monitor(**monitor_options) if self._monitor_on else None
-            config = ExecutorSettings(**executor_options)
+            monitor = self._make_monitor(rt) if self._monitor_on else None
+            config = section(rt.settings, "executor", ExecutorSettings)
             if not self._monitor_on:
                 config = config.model_copy(update={"watch": False, "verify": False})
             self.executor = Executor(rt.devices, settings=rt.settings, resources=rt.resources, monitor=monitor,
@@ -77,6 +75,19 @@ class Session:
             rt.close()
             raise
         return self
+
+    def _make_monitor(self, rt: Runtime) -> Any:
+        """The deployment's monitor; a pixel tier without a calibration of its own
+        gets the one a plugin published for this deployment's cameras."""
+        section_ = self.deployment.monitor
+        options = dict(section_.options)
+        published = rt.resources.get("monitor_calibration")
+        if published is not None:
+            if section_.name == "fast":
+                options.setdefault("calibration", published)
+            elif section_.name == "cascade":
+                options["fast"] = {"calibration": published, **dict(options.get("fast") or {})}
+        return rt.make_monitor(**options)
 
     def handle(self, request: str, *, task_id: Optional[str] = None,
                config: Optional[dict[str, Any]] = None) -> RunResult:

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Sequence
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..actions import CallOutcome, Domain, ResultCode, SkillResult, StepFeedback
+from ..actions import ActionType, CallOutcome, Domain, ResultCode, SkillResult, StepFeedback
 from ..skills import CancelToken, SkillContext
 from .estop import EmergencyStop
 from .pump import FramePump
@@ -236,7 +236,9 @@ class Executor:
         timeout = self._timeout(bound.name)
         halter = Halter(token, self._halt_set(bound.name), self.clock, latch=self.config.latch_halt)
         call_id = next(self._ids)
-        monitored = self.monitor is not None and bool(self.pump.cameras)
+        # A sense call moves nothing: its result is the observation, not something to verify.
+        monitored = (self.monitor is not None and bool(self.pump.cameras)
+                     and ActionType(bound.skill.action_type) is not ActionType.SENSE)
         before = self.pump.capture() if monitored else {}
         t_start = time.monotonic()
         watcher: Optional[Watcher] = None
@@ -336,7 +338,8 @@ class Executor:
             ver = self._verify(task, before, during, after, data)
             if ver is not None:
                 verdict = ver.verdict.as_dict()
-                state_update = ver.verdict.state_update or state_update
+                if ver.achieved is not None:  # the monitor judged: its words are the state update
+                    state_update = ver.verdict.state_update or state_update
                 data["verification"] = {"monitor": ver.monitor, "achieved": ver.achieved,
                                         "latency_ms": round(ver.latency_s * 1000, 3)}
                 if code is ResultCode.OK and ver.achieved is False:

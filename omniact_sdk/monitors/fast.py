@@ -42,6 +42,9 @@ __all__ = ["FastMonitor", "FastMonitorSettings"]
 Box = tuple[int, int, int, int]
 
 
+#: Why a view is missing for an achromatic object (not a failure: the tier is blind to it).
+BLIND = "no distinctive colour: the pixel tier cannot track this object"
+
 class FastMonitorSettings(BaseModel):
     """Thresholds of the pixel tier (fractions are of the object's learned area)."""
 
@@ -101,6 +104,8 @@ class FastMonitor(Monitor):
         app = cal.appearance(task.item)
         if app is None:
             return [], f"no colour model for {task.item!r} in the calibration"
+        if self.colour_blind(task):
+            return [], BLIND
         views: list[_View] = []
         for cam in cal.fixed_cameras():
             frame = before.get(cam)
@@ -122,9 +127,17 @@ class FastMonitor(Monitor):
                     break
         return views, "" if views else f"the {task.item} is not visible at the {task.source or 'scene'}"
 
+    def colour_blind(self, task: WatchTask) -> bool:
+        """True for objects this tier cannot tell by colour (white, grey, black):
+        it then only watches for stalls and leaves success to the skill's result."""
+        from .appearance import MIN_SAT, nominal_hsv
+
+        app = self.calibration.appearance(task.item)
+        return app is not None and nominal_hsv(app.rgb)[1] < MIN_SAT
+
     # -- watching --------------------------------------------------------------
     def begin(self, task: WatchTask, before: FrameSet) -> WatchSession:
-        if not task.is_manipulation:
+        if not task.is_manipulation or self.colour_blind(task):
             return _StallWatch(self, before)
         views, why = self._views(task, before)
         return FastWatch(self, task, views, why, before)
@@ -145,6 +158,12 @@ class FastMonitor(Monitor):
 
         s = self.settings
         item, src, dst = task.item, task.source or "its place", task.target
+        if why == BLIND:
+            v = Verdict(observed_changes=[f"the {item} cannot be told from its surroundings by colour"],
+                        gripper_or_arm_state="unknown", scene_change_notes=[why], action_context_used=True,
+                        state_update=f"The pixel monitor cannot verify the {item} (no distinctive colour).",
+                        confidence="low")
+            return v, None, {"reason": why}
         if not views:
             v = Verdict(observed_changes=[f"the {item} is not visible at the {src} in the before frames"],
                         objects_remaining=[], gripper_or_arm_state="unknown",

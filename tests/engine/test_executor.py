@@ -9,7 +9,7 @@ from typing import Any, Callable
 
 import pytest
 
-from omniact_sdk.actions import ResultCode
+from omniact_sdk.actions import ResultCode, SkillResult
 from omniact_sdk.engine import Executor, ExecutorSettings
 from omniact_sdk.hal import LifecycleState
 from omniact_sdk.monitors.base import Anomaly
@@ -164,3 +164,35 @@ def test_monitor_that_cannot_start_refuses_the_call(rig: Any, make_step: Callabl
         out = ex.execute(make_step(("move", {"to": 1.0}))).outcomes[0]
     assert out.result.code is ResultCode.UNAVAILABLE and "was not started" in out.result.message
     assert rig["arm"].get_state().joints[0] == 0.0
+
+
+def test_monitor_that_cannot_judge_leaves_the_skills_words(rig: Any, make_step: Callable[..., Any],
+                                                         scripted: Any) -> None:
+    with Executor(rig, monitor=scripted(achieved=None), config=fast_config()) as ex:
+        out = ex.execute(make_step(("move", {"to": 0.3}))).outcomes[0]
+    assert out.result.code is ResultCode.OK
+    assert out.state_update == out.result.message  # not "scripted: achieved=None"
+    assert out.verdict is not None  # the verdict is still recorded
+
+
+def test_sense_calls_are_not_watched_or_verified(rig: Any, scripted: Any) -> None:
+    from omniact_sdk.actions import ActionType, Domain
+    from omniact_sdk.skills import Skill, SkillRegistry
+
+    class Look(Skill):
+        """Report what is visible."""
+
+        name = "look"
+        action_type = ActionType.SENSE
+        domain = Domain.PHYSICAL
+
+        def execute(self, params: Any, ctx: Any) -> SkillResult:
+            return SkillResult.success("the cup is visible")
+
+    reg = SkillRegistry()
+    reg.register(Look())
+    mon = scripted(achieved=False)
+    with Executor(rig, monitor=mon, config=fast_config()) as ex:
+        out = ex.execute(reg.validate_step({"next_step": {"action": "look"}})).outcomes[0]
+    assert out.result.code is ResultCode.OK and out.state_update == "the cup is visible"
+    assert mon.verified == 0

@@ -106,3 +106,29 @@ def test_monitors_are_plugins_with_helpful_errors() -> None:
     vlm = monitors["vlm"](base_url="http://127.0.0.1:1/v1", model="m")
     assert vlm.client.url == "http://127.0.0.1:1/v1/chat/completions"
     assert "omniact_sdk.monitors.fast" not in sys.modules or "cv2" in sys.modules  # cv2 only with the fast tier
+
+
+def test_achromatic_objects_are_not_judged_by_colour():
+    """White bowls cannot be told from a light table by colour: the fast tier
+    must say it cannot verify (achieved None) and only watch for stalls, rather
+    than report the bowl missing and halt a healthy pick."""
+    import numpy as np
+
+    from omniact_sdk.hal.camera import Frame
+    from omniact_sdk.monitors.base import WatchTask
+    from omniact_sdk.monitors.fast import FastMonitor
+
+    cal = {"cameras": {"front": {"role": "fixed", "regions": {"table": [0.1, 0.1, 0.5, 0.5],
+                                                              "basket": [0.5, 0.5, 0.9, 0.9]}}},
+           "objects": {"bowl": {"rgb": [240, 240, 240]}, "pillbox": {"rgb": [242, 140, 25]}}}
+    mon = FastMonitor(calibration=cal)
+    img = np.full((120, 160, 3), 200, dtype=np.uint8)
+    frames = {"front": Frame(image=img, timestamp=0.0, camera="front", seq=1)}
+    bowl = WatchTask(skill="pick_and_place", parameters={"item_name": "bowl", "source": "table", "target": "basket"})
+    assert mon.colour_blind(bowl)
+    assert mon.begin(bowl, frames).check(frames) is None  # no "object missing" alarm
+    ver = mon.verify(bowl, frames, [], frames)
+    assert ver.achieved is None and "cannot verify" in ver.verdict.state_update
+    pill = WatchTask(skill="pick_and_place", parameters={"item_name": "pillbox", "source": "table", "target": "basket"})
+    assert not mon.colour_blind(pill)
+    assert mon.verify(pill, frames, [], frames).achieved is False  # coloured and not there: a real failure

@@ -37,6 +37,8 @@ class EmbeddedBroker:
 
     def start(self, timeout: float = 10.0) -> "EmbeddedBroker":
         broker_mod = require("amqtt.broker", distribution="omniact-iot-mqtt", extra="embedded")
+        # amqtt logs protocol chatter (e.g. late PUBACKs from a client that is shutting down) as warnings.
+        logging.getLogger("amqtt").setLevel(logging.ERROR)
         config = {
             "listeners": {"default": {"type": "tcp", "bind": f"{self.host}:{self.port}"}},
             "plugins": {"amqtt.plugins.authentication.AnonymousAuthPlugin": {"allow_anonymous": True}},

@@ -52,6 +52,37 @@ class _Names:
             for key, names in scene_names(world.scene).items():
                 bucket = runtime.world.setdefault(key, [])
                 bucket.extend(n for n in names if n not in bucket)
+        self._publish_calibration(runtime)
+
+    @staticmethod
+    def _publish_calibration(runtime: Any) -> None:
+        """The static calibration of every tabletop camera device, for the pixel
+        monitor: ``runtime.resources["monitor_calibration"]`` (a dict)."""
+        from .drivers import SimCamera
+
+        by_world: dict[int, tuple[Any, dict[str, str]]] = {}
+        # Home cameras watch navigation, where only "no progress" is judged: no regions needed.
+        merged: dict[str, Any] = {"cameras": {}, "objects": {}}
+        for name, device in runtime.devices.items():
+            if not isinstance(device, SimCamera) or device._world is None:
+                continue
+            if device._world.kind == "tabletop":
+                world, cams = by_world.setdefault(id(device._world), (device._world, {}))
+                cams[device.config.camera] = name
+            else:
+                merged["cameras"][name] = {"role": "fixed", "regions": {}}
+        if not by_world and not merged["cameras"]:
+            return
+        from .calibration import scene_calibration
+
+        for world, cams in by_world.values():
+            sample = next(d for d in runtime.devices.values() if isinstance(d, SimCamera) and d._world is world)
+            cal = scene_calibration(world, [c for c in cams if c != "wrist"], [c for c in cams if c == "wrist"],
+                                    width=sample.config.width, height=sample.config.height, names=cams)
+            dumped = cal.model_dump(mode="json")
+            merged["cameras"].update(dumped["cameras"])
+            merged["objects"].update(dumped["objects"])
+        runtime.resources["monitor_calibration"] = merged
 
 
 class _DriversAndNames(_Drivers, _Names):

@@ -1,0 +1,29 @@
+"""`omniact bench tasks --quick` runs in CI: the paper's six tasks, one perturbed
+run each, every configuration, written in the documented shape. The numbers
+themselves are the benchmark's business; this checks that it runs and reports."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+pytestmark = [pytest.mark.sim, pytest.mark.slow]
+
+
+def test_quick_task_benchmark_writes_results(tmp_path, capsys):
+    from omniact_sdk.bench.tasks import main
+
+    assert main(["--quick", "--out", str(tmp_path)]) == 0
+    result = json.loads((tmp_path / "tasks_quick.json").read_text())
+    assert result["tasks"] == 6 and result["runs"] == 1
+    assert set(result["configs"]) == {"full", "no_monitor", "open_loop"}
+    for cfg in result["configs"].values():
+        assert 0.0 <= cfg["e2e"] <= cfg["sub"] <= 1.0  # e2e needs every sub-task
+        assert set(cfg["by_level"]) == {"L1", "L2", "L3"}
+        assert set(cfg["by_platform"]) == {"manipulation", "navigation"}
+        assert {"e2e", "sub"} <= set(cfg["by_level"]["L3"])
+    rows = (tmp_path / "tasks_quick_runs.csv").read_text().splitlines()
+    assert len(rows) == 1 + 18
+    assert (tmp_path / "tasks_quick.png").stat().st_size > 10_000
+    assert "crash" not in (tmp_path / "tasks_quick_runs.csv").read_text()
