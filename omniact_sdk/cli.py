@@ -59,6 +59,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except KeyboardInterrupt:
         print(f"omniact {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a clean message; the traceback with -vv
+        if args.verbose >= 2:
+            raise
+        print(f"omniact {args.command}: error: {type(exc).__name__}: {exc} (-vv shows the traceback)",
+              file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

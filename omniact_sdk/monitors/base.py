@@ -17,6 +17,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal, Mapping, Optional, Sequence
 
+from ..errors import OmniActError
 from .verdict import Verdict
 
 if TYPE_CHECKING:
@@ -38,7 +39,7 @@ AnomalyKind = Literal[
 ]
 
 
-class MonitorError(RuntimeError):
+class MonitorError(OmniActError, RuntimeError):
     """A monitor could not judge (bad configuration, endpoint failure, bad answer)."""
 
 
