@@ -12,8 +12,6 @@ from __future__ import annotations
 import json
 import logging
 import re
-import urllib.error
-import urllib.request
 from typing import Any, Optional
 
 from .boundaries import OpenSegment
@@ -120,10 +118,16 @@ class OpenAICompatibleCompressor:
     def __init__(self, base_url: str, model: str, *, api_key: Optional[str] = None, timeout_s: float = 30.0,
                  profile_name: str = "omniact", max_source_chars: int = 12000, temperature: float = 0.0,
                  long_term: bool = True, fallback: Optional[StructuredCompressor] = None) -> None:
-        url = base_url.rstrip("/")
-        if not url.startswith(("http://", "https://")):
+        from ..models.openai_chat import OpenAIChatClient
+
+        if not base_url.startswith(("http://", "https://")):
             raise ValueError(f"base_url must be an http(s) URL, got {base_url!r}")
-        self.url = url + "/chat/completions"
+        # One HTTP client for every model call in the SDK; the fallback compressor
+        # stands in for retries, so a failing endpoint costs one attempt.
+        self.client = OpenAIChatClient(base_url, model, api_key=api_key, api_key_env="", timeout=timeout_s,
+                                       max_retries=0, temperature=temperature, max_tokens=None,
+                                       extra_body={"response_format": {"type": "json_object"}})
+        self.url = self.client.url
         self.model = model
         self.api_key = api_key
         self.timeout_s = timeout_s
@@ -136,31 +140,14 @@ class OpenAICompatibleCompressor:
 
     # -- transport ---------------------------------------------------------
     def chat(self, system: str, user: str) -> dict[str, Any]:
-        body = json.dumps({
-            "model": self.model,
-            "temperature": self.temperature,
-            "response_format": {"type": "json_object"},
-            "messages": [{"role": "system", "content": system}, {"role": "user", "content": user}],
-        }).encode()
-        headers = {"Content-Type": "application/json"}
-        if self.api_key:
-            headers["Authorization"] = f"Bearer {self.api_key}"
-        req = urllib.request.Request(self.url, data=body, headers=headers, method="POST")
+        from ..models.errors import ModelError
+        from ..models.openai_chat import system_message, user_message
+
         try:
-            with urllib.request.urlopen(req, timeout=self.timeout_s) as resp:
-                payload = json.loads(resp.read().decode("utf-8"))
-        except urllib.error.HTTPError as exc:
-            detail = exc.read()[:200].decode("utf-8", "replace")
-            raise CompressorError(f"{self.url} answered HTTP {exc.code}: {detail}") from None
-        except (urllib.error.URLError, TimeoutError, OSError) as exc:
-            raise CompressorError(f"cannot reach {self.url}: {exc}") from None
-        except json.JSONDecodeError as exc:
-            raise CompressorError(f"{self.url} did not answer JSON: {exc}") from None
-        try:
-            content = payload["choices"][0]["message"]["content"]
-        except (KeyError, IndexError, TypeError):
-            raise CompressorError(f"{self.url}: no choices[0].message.content in the answer") from None
-        return _json_object(str(content))
+            completion = self.client.chat([system_message(system), user_message(user)])
+        except ModelError as exc:
+            raise CompressorError(f"{self.url}: {exc}") from None
+        return _json_object(completion.text)
 
     # -- compression ---------------------------------------------------------
     def _source(self, segment: OpenSegment) -> str:
