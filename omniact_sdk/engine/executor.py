@@ -261,6 +261,9 @@ class Executor:
                 watcher.start()
             fut = self._pool.submit(_execute, bound, self._context(token, timeout, lambda f, n: progress.append((f, n))))
             result = self._supervise(fut, watcher, halter, timeout)
+            if watcher is not None:
+                watcher.stop()
+            halter.close()  # from here on a late anomaly cannot touch the devices
             if fut.done() and not self.estop.latched:
                 errors = halter.restore()
                 if errors:

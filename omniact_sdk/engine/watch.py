@@ -46,11 +46,20 @@ class Halter:
         self._lock = threading.Lock()
         self.record: Optional[HaltRecord] = None
         self.deactivated: list["Device"] = []
+        self._closed = False
+
+    def close(self) -> None:
+        """The call is over: a late halt (a watcher check that was still running)
+        must neither stop nor deactivate the devices the next call will use."""
+        with self._lock:
+            self._closed = True
 
     def halt(self, reason: str) -> HaltRecord:
         with self._lock:
             if self.record is not None:
                 return self.record
+            if self._closed:
+                return HaltRecord(f"ignored after the call ended: {reason}", time.monotonic(), None)
             self.token.cancel(reason)
             errors = halt_devices(self.devices)
             clock = None

@@ -286,9 +286,18 @@ def _mentions(sentence: str, names: Sequence[str]) -> bool:
     return False
 
 
-def _claims(spoken: Sequence[str], names: Sequence[str]) -> set[bool]:
-    """The polarities of the sentences that mention one of ``names``."""
-    return {not _NEGATION.search(s) for text in spoken for s in _sentences(text) if _mentions(s, names)}
+# A sentence says where something is (or that it is seen), not merely names it:
+# "take an umbrella if rain is forecast" (a checklist read aloud) is no claim.
+_PRESENCE = re.compile(r"\b(?:is|are|was|were|still|now)\b[^.]*\b(?:at|in|on|there|here|present|visible|gone|"
+                       r"missing|back)\b|\b(?:visible|find|found|locate|located|see|saw|seen|missing|gone|spotted|"
+                       r"by|near|beside|next to|one|none)\b")
+
+
+def _claims(spoken: Sequence[str], names: Sequence[str], *, presence: bool = False) -> set[bool]:
+    """The polarities of the sentences that mention one of ``names`` (with
+    ``presence``: only those that say whether it is there)."""
+    return {not _NEGATION.search(s) for text in spoken for s in _sentences(text)
+            if _mentions(s, names) and (not presence or _PRESENCE.search(s))}
 
 
 def _spoken_presence(p: SpokenPresence, facts: _Facts, floor: int) -> tuple[bool, str, None]:
@@ -302,7 +311,7 @@ def _spoken_presence(p: SpokenPresence, facts: _Facts, floor: int) -> tuple[bool
     wanted = {w.lower() for w in p.at}
     # A class name ("the bowls") means every instance, as in object_at.
     truth = all(str(o.get("location", "")).lower() in wanted for o in found.values())
-    claims = _claims(facts.spoken, sorted(names))
+    claims = _claims(facts.spoken, sorted(names), presence=True)
     fact = f"the {p.object} is {'' if truth else 'not '}at {'/'.join(p.at)}"
     if not claims:
         return False, f"the report does not mention the {p.object} ({fact})", None

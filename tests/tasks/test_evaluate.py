@@ -211,3 +211,12 @@ def test_a_run_folder_scores_through_load_run(tmp_path: Any) -> None:
     run = load_run(tmp_path)
     assert run["outcome"] == "done" and len(run["steps"]) == 1
     assert evaluate(_task(PRESENCE), run, _oracle(umbrella="removed")).e2e
+
+
+def test_a_checklist_read_aloud_is_not_a_presence_claim():
+    from omniact_sdk.tasks.evaluate import _claims
+
+    said = ["Leaving the house: lock the door; take an umbrella if rain is forecast. The umbrella is not at the entrance."]
+    assert _claims(said, ["umbrella"], presence=True) == {False}
+    assert _claims(["The umbrella is at the entrance."], ["umbrella"], presence=True) == {True}
+    assert _claims(["I can see the umbrella."], ["umbrella"], presence=True) == {True}

@@ -85,7 +85,8 @@ class EncyclopediaSummary(WebTool):
     def describe(self, result: Result) -> str:
         if result.kind == "disambiguation":
             return f"{result.title!r} is ambiguous; ask with a more specific title. {result.extract[:200]}"
-        return f"{result.title}: {result.extract[:400]}"
+        lead = f"{result.title} ({result.description})" if result.description else result.title
+        return f"{lead}: {result.extract[:400]}"
 
 
 @hookimpl
