@@ -27,11 +27,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as JSON at the end")
 
 
-def transcribe(path: str, session: object) -> str:
+def transcribe(path: str) -> str:
+    """Offline ASR with a grammar built from the paper's action set and the
+    default household names: a small grammar recognises far better than one
+    over every installed tool."""
+    from ..planners.standins import standin_registry
+    from ..planners.world import default_world
     from ..speech.asr import PocketsphinxRecognizer
 
-    rt = session.runtime  # type: ignore[attr-defined]
-    recognizer = PocketsphinxRecognizer.for_planner(rt.registry, rt.world_names())
+    recognizer = PocketsphinxRecognizer.for_planner(standin_registry(), default_world())
     return recognizer.transcribe_wav(path).text
 
 
@@ -54,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
             session.runtime.resources["speech_out"] = speech_out(args.say)
         request = args.request
         if args.speech:
-            request = transcribe(args.speech, session)
+            request = transcribe(args.speech)
             print(f"heard: {request!r}", file=sys.stderr if args.json else sys.stdout)
             if not request.strip():
                 raise ConfigError(f"nothing was recognised in {args.speech}")

@@ -83,7 +83,8 @@ class TaskRunner:
 
     def __init__(self, suite: Suite, *, config: str = "full", runs_root: Optional[Path] = None,
                  on_event: Optional[Callable[["AgentEvent"], None]] = None,
-                 monitor: Optional[dict[str, Any]] = None, max_steps: int = 30) -> None:
+                 monitor: Optional[dict[str, Any]] = None, max_steps: int = 30,
+                 speech_out: Optional[Callable[[str], Any]] = None) -> None:
         if config not in CONFIGS:
             raise ValueError(f"unknown configuration {config!r}; choose one of {', '.join(CONFIGS)}")
         self.suite = suite
@@ -92,6 +93,7 @@ class TaskRunner:
         self.on_event = on_event
         self.monitor_section = monitor
         self.max_steps = max_steps
+        self.speech_out = speech_out  # where `speak` goes (e.g. WAV files); None: logged
         self._broker: Any = None
 
     def __enter__(self) -> "TaskRunner":
@@ -126,7 +128,9 @@ class TaskRunner:
             data["monitor"] = self.monitor_section
         return parse_deployment(data, source=f"suite {self.suite.name} task {task.id}")
 
-    def run(self, task: Task, index: int) -> RunRecord:
+    def run(self, task: Task, index: int, *, request: Optional[str] = None) -> RunRecord:
+        """Run ``index`` of ``task``; ``request`` replaces the task's text (e.g. what
+        speech recognition heard), scoring stays the task's."""
         from omniact_iot_mqtt.simulators import SimulatedHome
         from omniact_sim_mujoco.registry import default_registry
         from omniact_sim_mujoco.world import SimWorld
@@ -151,9 +155,11 @@ class TaskRunner:
             session = Session(self.deployment(task, world_key, f"r{tag}"), monitor=self.config == "full",
                               runs_root=self.runs_root, on_event=self.on_event, max_steps=self.max_steps)
             session.start()
+            if self.speech_out is not None:
+                session.runtime.resources["speech_out"] = self.speech_out
             if self.suite.world is not None:  # the suite's aliases, on top of what the scene itself is called
                 session.runtime.merge_world({k: v for k, v in self.suite.world.model_dump().items() if v})
-            result = session.handle(task.request, task_id=task.id,
+            result = session.handle(request or task.request, task_id=task.id,
                                     config={"suite": self.suite.name, "run": index, "configuration": self.config,
                                             "perturbed": setup.perturbed, "seed": setup.seed})
             score = self._score(task, result, world, home)

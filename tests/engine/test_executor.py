@@ -196,3 +196,14 @@ def test_sense_calls_are_not_watched_or_verified(rig: Any, scripted: Any) -> Non
         out = ex.execute(reg.validate_step({"next_step": {"action": "look"}})).outcomes[0]
     assert out.result.code is ResultCode.OK and out.state_update == "the cup is visible"
     assert mon.verified == 0
+
+
+def test_halt_after_the_call_ended_leaves_devices_alone(rig: Any) -> None:
+    from omniact_sdk.engine.watch import Halter
+    from omniact_sdk.skills import CancelToken
+
+    halter = Halter(CancelToken(), [rig["arm"]], None, latch=True)
+    halter.close()
+    rec = halter.halt("late anomaly")
+    assert "ignored" in rec.reason and not halter.halted
+    assert rig["arm"].state is LifecycleState.ACTIVE

@@ -156,8 +156,8 @@ class QueryWeather(WebTool):
     Settings = Settings
     service = "open_meteo"
     sentences = (
-        "(check|tell me|find out) (whether|if) it (is|will be) going to rain [today] [in {location}]|query=rain today",
-        "(check|tell me|find out) (whether|if) it (will|is going to) rain [today] [in {location}]|query=rain today",
+        "(check|see|tell me|find out) (whether|if) it (is|will be) going to rain [today] [in {location}]|query=rain today",
+        "(check|see|tell me|find out) (whether|if) it (will|is going to) rain [today] [in {location}]|query=rain today",
         "(is|will) it [going to] rain [today] [in {location}]|query=rain today",
         "(is|will) it [going to] rain tomorrow [in {location}]|query=rain tomorrow",
         "(what is|what's|how is) the weather [like] [today] [in {location}]|query=weather today",
