@@ -84,9 +84,10 @@ def plot(summary: dict[str, Any], path: Path) -> Optional[Path]:
         ax.set_ylim(0, 110)
         ax.grid(axis="y", alpha=0.3)
     axes[0].set_ylabel("% of runs")
-    axes[1].legend(loc="lower right", fontsize=8)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(configs), fontsize=9, frameon=False)
     fig.suptitle("Task suite in simulation (offline intent planner, scripted expert)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

@@ -288,9 +288,8 @@ def _mentions(sentence: str, names: Sequence[str]) -> bool:
 
 # A sentence says where something is (or that it is seen), not merely names it:
 # "take an umbrella if rain is forecast" (a checklist read aloud) is no claim.
-_PRESENCE = re.compile(r"\b(?:is|are|was|were|still|now)\b[^.]*\b(?:at|in|on|there|here|present|visible|gone|"
-                       r"missing|back)\b|\b(?:visible|find|found|locate|located|see|saw|seen|missing|gone|spotted|"
-                       r"by|near|beside|next to|one|none)\b")
+_PRESENCE = re.compile(r"\b(?:at|in|into|on|onto|inside|there|here|visible|find|found|locate|located|see|saw|"
+                       r"seen|missing|gone|spotted|by|near|beside|next to|one|none)\b")
 
 
 def _claims(spoken: Sequence[str], names: Sequence[str], *, presence: bool = False) -> set[bool]:
