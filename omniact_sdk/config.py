@@ -107,7 +107,12 @@ class Deployment(_Closed):
             if entry.driver not in drivers:
                 known = ", ".join(sorted(drivers)) or "none (is the plugin installed and not blocked?)"
                 raise ConfigError(f"{key}.driver: unknown driver {entry.driver!r}; known: {known}")
-            cls = drivers[entry.driver]
+            from .plugins import resolve
+
+            try:
+                cls = resolve(drivers[entry.driver])
+            except (ImportError, AttributeError) as exc:
+                raise ConfigError(f"{key}.driver: {entry.driver!r} cannot be loaded: {exc}") from exc
             config_model = getattr(cls, "Config", None)
             try:
                 config = config_model.model_validate(entry.config) if config_model is not None else entry.config

@@ -32,8 +32,9 @@ _hookspec = pluggy.HookspecMarker("omniact")
 
 #: ``register(skill)``: a :class:`~omniact_sdk.skills.Skill` instance or class.
 RegisterSkill = Callable[["Skill"], None]
-#: ``register(name, device_class)``: a :class:`~omniact_sdk.hal.device.Device` subclass.
-RegisterDriver = Callable[[str, "type[Device]"], None]
+#: ``register(name, device_class)``: a :class:`~omniact_sdk.hal.device.Device` subclass
+#: or a ``"package.module:Class"`` reference to one.
+RegisterDriver = Callable[[str, "type[Device] | str"], None]
 #: ``register(name, factory)``: ``factory(**options)`` builds the component.
 RegisterFactory = Callable[[str, Callable[..., Any]], None]
 
@@ -65,7 +66,9 @@ def omniact_register_drivers(register: RegisterDriver) -> None:
         ``<plugin>.<kind>``, e.g. ``sim_mujoco.arm``) and ``device_class`` is a
         subclass of :class:`~omniact_sdk.hal.device.Device` (usually of
         ``Arm``, ``Gripper``, ``MobileBase`` or ``Camera``) whose ``Config``
-        validates the device's settings.
+        validates the device's settings, or a ``"package.module:Class"``
+        reference to one, imported only when a deployment uses the driver
+        (keeps plugin discovery cheap).
 
     Since 0.1.
     """

@@ -204,8 +204,8 @@ class PluginHost:
         def add(owner: str, name: str, factory: Callable[..., Any]) -> None:
             if not isinstance(name, str) or not name:
                 raise ValueError(f"{kind} name must be a non-empty string, got {name!r}")
-            if not callable(factory):
-                raise TypeError(f"{kind} {name!r}: factory is not callable")
+            if not callable(factory) and not (isinstance(factory, str) and ":" in factory):
+                raise TypeError(f"{kind} {name!r}: give a callable or a 'module:Name' reference")
             if name in out:
                 raise DuplicateNameError(f"{kind} {name!r} from {owner} is already registered by {owners[name]}")
             out[name] = factory
@@ -272,6 +272,22 @@ class PluginHost:
                     rec.provides.setdefault(_kind, []).append(label)
 
             self._call_register_hook(hook_name, note)
+
+
+def resolve(ref: Any) -> Any:
+    """A registered object, or the object a ``"package.module:Name"`` reference
+    names (imported now). Lets plugins register drivers without importing them."""
+    if not isinstance(ref, str):
+        return ref
+    module, sep, attr = ref.partition(":")
+    if not sep or not module or not attr:
+        raise ValueError(f"a lazy reference looks like 'package.module:Name', got {ref!r}")
+    import importlib
+
+    obj: Any = importlib.import_module(module)
+    for part in attr.split("."):
+        obj = getattr(obj, part)
+    return obj
 
 
 def _version(dist: str) -> str:

@@ -57,10 +57,7 @@ class MemoryView:
     reflective_share: float = 0.45
     recent_share: float = 0.25
     recency_halflife: float = 24.0  # in segments
-    # Episodes that share no words with the request are kept only if among the
-    # newest ``unrelated_episodes``: old, unrelated history is noise for the planner,
-    # and dropping it is what keeps the context near-flat as the store grows.
-    unrelated_episodes: int = 6
+    episode_fill: float = 0.75  # episodes fill the context up to this share of the budget
     extras: dict = field(default_factory=dict)
 
 
@@ -169,20 +166,19 @@ def _ranked(view: MemoryView, request: str, budget: int, *, reflective: bool, na
     candidates = [s for s in view.summaries if first_recent is None or s.end_event < first_recent]
     if candidates:
         scores = [view.index.score(query, s.terms) for s in candidates]
-        newest = {id(s) for s in candidates[-view.unrelated_episodes:]} if view.unrelated_episodes > 0 else set()
-        kept = [(s, sc) for s, sc in zip(candidates, scores) if sc > 0 or id(s) in newest]
-        dropped += len(candidates) - len(kept)
-        candidates, scores = [s for s, _ in kept], [sc for _, sc in kept]
-    if candidates:
         top = max(scores) or 1.0
         last = candidates[-1].order
         ranked_s = sorted(
             zip(candidates, scores),
             key=lambda p: -(0.65 * p[1] / top + 0.35 * math.pow(0.5, (last - p[0].order) / view.recency_halflife)),
         )
+        # Episodes fill up to a fixed share of the budget, not to the brim: the
+        # context then has the same size whatever the request, early and late,
+        # and the headroom is left to constraints and the prompt.
+        fill = int(budget * view.episode_fill)
         for it, _ in ranked_s:
             c = cost("episodes", it)
-            if used + c <= budget:
+            if used + c <= fill:
                 chosen["episodes"].append(it)
                 used += c
             else:

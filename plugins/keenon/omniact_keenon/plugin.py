@@ -9,6 +9,4 @@ from omniact_sdk.plugins import hookimpl
 
 @hookimpl
 def omniact_register_drivers(register: Callable[..., None]) -> None:
-    from .base import KeenonBase
-
-    register("keenon.base", KeenonBase)
+    register("keenon.base", "omniact_keenon.base:KeenonBase")  # imported when a deployment uses it

@@ -19,12 +19,10 @@ from omniact_sdk.plugins import hookimpl
 class _Drivers:
     @hookimpl
     def omniact_register_drivers(self, register: Any) -> None:
-        from .drivers import SimArm, SimBase, SimCamera, SimGripper
-
-        register("sim_mujoco.arm", SimArm)
-        register("sim_mujoco.gripper", SimGripper)
-        register("sim_mujoco.camera", SimCamera)
-        register("sim_mujoco.base", SimBase)
+        register("sim_mujoco.arm", "omniact_sim_mujoco.drivers:SimArm")
+        register("sim_mujoco.gripper", "omniact_sim_mujoco.drivers:SimGripper")
+        register("sim_mujoco.camera", "omniact_sim_mujoco.drivers:SimCamera")
+        register("sim_mujoco.base", "omniact_sim_mujoco.drivers:SimBase")
 
 
 class _Skills:

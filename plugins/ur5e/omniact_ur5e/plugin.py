@@ -11,8 +11,6 @@ from omniact_sdk.plugins import hookimpl
 
 @hookimpl
 def omniact_register_drivers(register: Callable[..., None]) -> None:
-    from .arm import UR5eArm
-    from .robotiq import Robotiq2F85
-
-    register("ur5e.arm", UR5eArm)
-    register("ur5e.robotiq_2f85", Robotiq2F85)
+    # imported when a deployment uses them
+    register("ur5e.arm", "omniact_ur5e.arm:UR5eArm")
+    register("ur5e.robotiq_2f85", "omniact_ur5e.robotiq:Robotiq2F85")
