@@ -129,11 +129,8 @@ class OpenAICompatibleCompressor:
                                        extra_body={"response_format": {"type": "json_object"}})
         self.url = self.client.url
         self.model = model
-        self.api_key = api_key
-        self.timeout_s = timeout_s
         self.profile_name = profile_name
         self.max_source_chars = max_source_chars
-        self.temperature = temperature
         self.use_long_term = long_term
         self.fallback = fallback or StructuredCompressor()
         self.failures = 0  # calls that fell back
