@@ -24,6 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--only", metavar="TASK", action="append", help="run only these task ids (repeatable)")
     parser.add_argument("--no-monitor", action="store_true", help="without the visual monitor")
     parser.add_argument("--no-report", action="store_true", help="skip the HTML reports")
+    parser.add_argument("--memory", metavar="DB", default=None,
+                        help="SQLite memory file (default: ~/.local/share/omniact/memory.db); ':memory:' for none")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -41,8 +43,10 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     print(f"omniact demo: {len(runs)} requests on the embedded default "
           "(MuJoCo desk and home, simulated smart home, offline tools and planner)\n")
+    memory = ({"backend": "memory"} if args.memory == ":memory:" else
+              {"backend": "sqlite", "options": {"path": args.memory}} if args.memory else {"backend": "sqlite"})
     with TaskRunner(suite, config="no_monitor" if args.no_monitor else "full", runs_root=args.runs_dir,
-                    on_event=printer) as runner:
+                    on_event=printer, memory=memory) as runner:
         for task_id, index in runs:
             task = suite.task(task_id)
             note = task.runs[index].note if getattr(task.runs[index], "note", "") else ""

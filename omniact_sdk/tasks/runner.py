@@ -84,7 +84,8 @@ class TaskRunner:
     def __init__(self, suite: Suite, *, config: str = "full", runs_root: Optional[Path] = None,
                  on_event: Optional[Callable[["AgentEvent"], None]] = None,
                  monitor: Optional[dict[str, Any]] = None, max_steps: int = 30,
-                 speech_out: Optional[Callable[[str], Any]] = None) -> None:
+                 speech_out: Optional[Callable[[str], Any]] = None,
+                 memory: Optional[dict[str, Any]] = None) -> None:
         if config not in CONFIGS:
             raise ValueError(f"unknown configuration {config!r}; choose one of {', '.join(CONFIGS)}")
         self.suite = suite
@@ -94,6 +95,8 @@ class TaskRunner:
         self.monitor_section = monitor
         self.max_steps = max_steps
         self.speech_out = speech_out  # where `speak` goes (e.g. WAV files); None: logged
+        # The [memory] section; the default, a fresh in-memory store per run, keeps runs independent.
+        self.memory = memory or {"backend": "memory"}
         self._broker: Any = None
 
     def __enter__(self) -> "TaskRunner":
@@ -122,7 +125,7 @@ class TaskRunner:
                 "web_tools": {"provider": "offline"},
             },
             "planner": {"name": "open_loop" if self.config == "open_loop" else "intent"},
-            "memory": {"backend": "memory"},
+            "memory": dict(self.memory),
         }
         if self.monitor_section is not None:
             data["monitor"] = self.monitor_section
