@@ -201,7 +201,7 @@ class ArmContract(DeviceContract):
         travelled = max(abs(a - b) for a, b in zip(end, start))
         remaining = max(abs(a - b) for a, b in zip(end, far_joint_target))
         assert remaining > 0.02, "stop() came too late to matter: the arm reached the target"
-        assert travelled >= 0.0
+        assert travelled > 1e-4, "the arm never started moving, so stop() was not tested"
 
     def test_stop_is_safe_in_every_state(self, device: Arm) -> None:
         device.stop()

@@ -24,6 +24,7 @@ from omniact_sdk.hal import (
     Box,
     Camera,
     CameraConfig,
+    DeviceConfig,
     DeviceNotConnectedError,
     Frame,
     Gripper,
@@ -50,14 +51,25 @@ _SEED = Field(default=0, description="scene seed, used by the first device that 
 _RT = Field(default=None, gt=0, description="None: as fast as possible; 1.0: real time (set by the first device)")
 
 
+class _WorldFields(DeviceConfig):
+    """Config fields every simulated device has: which world it belongs to."""
+
+    world: str = _WORLD
+    seed: Optional[int] = _SEED
+    realtime_factor: Optional[float] = _RT
+
+
 class _WorldUser:
-    """Mixin: attach to a world at configure, release it at cleanup."""
+    """Mixin: attach to a world at configure, release it at cleanup. Takes the
+    ``world=`` / ``registry=`` keywords every simulated driver accepts."""
 
     scene_kind: ClassVar[SceneKind] = "tabletop"
     config: Any
     name: str
 
-    def _init_world(self, world: Optional["SimWorld"], registry: Optional[WorldRegistry]) -> None:
+    def __init__(self, config: Any = None, *, name: str = "", world: Optional["SimWorld"] = None,
+                 registry: Optional[WorldRegistry] = None) -> None:
+        super().__init__(config, name=name)  # type: ignore[call-arg]
         self._given_world = world
         self._registry = registry
         self._world: Optional["SimWorld"] = None
@@ -90,14 +102,11 @@ class _WorldUser:
 # -- arm ---------------------------------------------------------------------------
 
 
-class SimArmConfig(ArmConfig):
+class SimArmConfig(ArmConfig, _WorldFields):
     limits: ArmLimits = Field(default_factory=lambda: ArmLimits(
         workspace=Box(min=(-0.3, -0.8, 0.0), max=(0.95, 0.8, 1.0)), max_joint_speed=3.14, max_tcp_speed=1.0))
     default_joint_speed: float = Field(default=0.6, gt=0)
     default_tcp_speed: float = Field(default=0.15, gt=0)
-    world: str = _WORLD
-    seed: Optional[int] = _SEED
-    realtime_factor: Optional[float] = _RT
 
 
 class SimArm(_WorldUser, Arm):
@@ -106,11 +115,6 @@ class SimArm(_WorldUser, Arm):
     Config = SimArmConfig
     config: SimArmConfig
     native_joint_limits = JOINT_LIMITS
-
-    def __init__(self, config: Any = None, *, name: str = "", world: Optional["SimWorld"] = None,
-                 registry: Optional[WorldRegistry] = None) -> None:
-        super().__init__(config, name=name)
-        self._init_world(world, registry)
 
     def _on_configure(self) -> None:
         self._attach()
@@ -167,10 +171,7 @@ class SimArm(_WorldUser, Arm):
 # -- gripper -----------------------------------------------------------------------
 
 
-class SimGripperConfig(GripperConfig):
-    world: str = _WORLD
-    seed: Optional[int] = _SEED
-    realtime_factor: Optional[float] = _RT
+class SimGripperConfig(GripperConfig, _WorldFields):
     holding_min_width: float = Field(default=0.004, ge=0, description="m: closed narrower than this means empty")
 
 
@@ -180,11 +181,6 @@ class SimGripper(_WorldUser, Gripper):
 
     Config = SimGripperConfig
     config: SimGripperConfig
-
-    def __init__(self, config: Any = None, *, name: str = "", world: Optional["SimWorld"] = None,
-                 registry: Optional[WorldRegistry] = None) -> None:
-        super().__init__(config, name=name)
-        self._init_world(world, registry)
 
     def _on_configure(self) -> None:
         self._attach()
@@ -218,13 +214,10 @@ class SimGripper(_WorldUser, Gripper):
 # -- camera ------------------------------------------------------------------------
 
 
-class SimCameraConfig(CameraConfig):
+class SimCameraConfig(CameraConfig, _WorldFields):
     camera: str = Field(default="front", description="camera name in the scene (tabletop: front, side, wrist; "
                                                       "home: base_camera, overview, living_room_cam)")
     scene: SceneKind = "tabletop"
-    world: str = _WORLD
-    seed: Optional[int] = _SEED
-    realtime_factor: Optional[float] = _RT
 
 
 class SimCamera(_WorldUser, Camera):
@@ -235,8 +228,8 @@ class SimCamera(_WorldUser, Camera):
 
     def __init__(self, config: Any = None, *, name: str = "", world: Optional["SimWorld"] = None,
                  registry: Optional[WorldRegistry] = None) -> None:
-        super().__init__(config, name=name or (config.camera if isinstance(config, SimCameraConfig) else ""))
-        self._init_world(world, registry)
+        super().__init__(config, name=name or (config.camera if isinstance(config, SimCameraConfig) else ""),
+                         world=world, registry=registry)
         self._seq = itertools.count(1)
 
     def _on_configure(self) -> None:
@@ -267,12 +260,9 @@ def _home_places() -> dict[str, Pose2D]:
     return {p.name: Pose2D(x=p.x, y=p.y, theta=p.theta) for p in home_scene(None).places}
 
 
-class SimBaseConfig(MobileBaseConfig):
+class SimBaseConfig(MobileBaseConfig, _WorldFields):
     locations: dict[str, Pose2D] = Field(default_factory=_home_places, description="named places on the map")
     max_speed: float = Field(default=0.6, gt=0, le=1.5, description="m/s")
-    world: str = _WORLD
-    seed: Optional[int] = _SEED
-    realtime_factor: Optional[float] = _RT
 
 
 class SimBase(_WorldUser, MobileBase):
@@ -282,11 +272,6 @@ class SimBase(_WorldUser, MobileBase):
     Config = SimBaseConfig
     config: SimBaseConfig
     scene_kind = "home"
-
-    def __init__(self, config: Any = None, *, name: str = "", world: Optional["SimWorld"] = None,
-                 registry: Optional[WorldRegistry] = None) -> None:
-        super().__init__(config, name=name)
-        self._init_world(world, registry)
 
     def _on_configure(self) -> None:
         self._attach()
