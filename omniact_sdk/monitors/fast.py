@@ -9,8 +9,14 @@ in the gripper region; and the grey-level difference between frames.
 While a pick-and-place runs (:class:`FastWatch`):
 
 - ``object_missing``: the object is not visible at the source when the call starts;
-- ``object_lost``: the wrist camera saw the object in the gripper, it is gone
-  from the gripper now, and no fixed camera sees it at the target;
+- ``object_lost``: the wrist camera saw the object in the gripper and it is
+  gone from the gripper now, or, once lifted, it shrank abruptly in the wrist
+  view between two samples (falling away from the camera: a slip is caught in
+  its first centimetres, not after it has landed). Neither counts once the
+  object has been put down: new object pixels at the target that stay still
+  in a fixed camera (a falling object passing in front of the target moves; a
+  placed one does not), or held out of every fixed view (inside a container);
+  a loss that looks like a put-down waits one sample for confirmation;
 - ``object_displaced``: before it was held, the object left the spot where it
   was learned but is still in the source region (pushed aside);
 - ``no_progress``: no fixed camera changed for ``stall_s`` seconds.
@@ -58,6 +64,14 @@ class FastMonitorSettings(BaseModel):
     diff_level: int = Field(default=22, ge=1, le=255, description="grey-level change that counts as changed")
     stall_s: float = Field(default=4.0, gt=0, description="seconds without any change before 'no progress'")
     confirm: int = Field(default=1, ge=1, le=10, description="consecutive samples that must agree on an anomaly")
+    slip_drop: float = Field(default=0.15, gt=0, lt=1, description="share of the lifted object's wrist-view "
+                                                                 "pixels lost from one sample to the next that "
+                                                                 "means 'slipping'")
+    still_px: float = Field(default=4.5, gt=0, description="pixels the new object pixels at the target may move "
+                                                           "between samples and still count as put down")
+    rate_window_s: float = Field(default=0.25, gt=0, description="longest frame-time interval between samples for "
+                                                                 "the slip and stillness cues (a simulator running "
+                                                                 "faster than real time samples sparser)")
 
 
 def _frame_time(f: "Frame") -> float:
@@ -139,8 +153,12 @@ class FastMonitor(Monitor):
     def begin(self, task: WatchTask, before: FrameSet) -> WatchSession:
         if not task.is_manipulation or self.colour_blind(task):
             return _StallWatch(self, before)
+        from .appearance import nominal_hsv
+
         views, why = self._views(task, before)
-        return FastWatch(self, task, views, why, before)
+        app = self.calibration.appearance(task.item)
+        hue, sat, _ = nominal_hsv(app.rgb) if app is not None else (0, 0, 0)
+        return FastWatch(self, task, views, why, before, hue_sat=(hue, sat))
 
     # -- post-action check -------------------------------------------------------
     def verify(self, task: WatchTask, before: FrameSet, during: Sequence[FrameSet], after: FrameSet) -> Verification:
@@ -222,18 +240,63 @@ class FastMonitor(Monitor):
         return verdict, achieved, {"cameras": per_cam}
 
 
-def _arrived(view: _View, prep: "Prepared", level: int) -> float:
-    """New object-like pixels in the target region (where it does not overlap
-    the source region), as a fraction of the object's learned area."""
+def _arrival(view: _View, prep: "Prepared", level: int, box: Optional[Box] = None) -> Optional["np.ndarray"]:
+    """The new object-like pixels in the target region (or ``box``; 0/1, in its
+    coordinates), leaving out where it overlaps the source region."""
     if view.target is None:
-        return 0.0
-    x0, y0, x1, y1 = view.target
-    new = view.model.match(prep, view.target) & _changed(view.before, prep, level)[y0:y1, x0:x1]
+        return None
+    x0, y0, x1, y1 = box or view.target
+    new = view.model.match(prep, (x0, y0, x1, y1)) & _changed(view.before, prep, level)[y0:y1, x0:x1]
     sx0, sy0, sx1, sy1 = view.source
     ox0, oy0, ox1, oy1 = max(x0, sx0), max(y0, sy0), min(x1, sx1), min(y1, sy1)
     if ox0 < ox1 and oy0 < oy1:  # from this camera the two places overlap: that part proves nothing
         new[oy0 - y0:oy1 - y0, ox0 - x0:ox1 - x0] = 0
-    return float(new.sum()) / max(view.model.area, 1)
+    return new
+
+
+def _arrived(view: _View, prep: "Prepared", level: int) -> float:
+    """New object-like pixels in the target region, as a fraction of the object's learned area."""
+    new = _arrival(view, prep, level)
+    return 0.0 if new is None else float(new.sum()) / max(view.model.area, 1)
+
+
+def _shown(view: _View, prep: "Prepared", level: int) -> bool:
+    """The object is in this fixed view somewhere off its old spot: new
+    object-like pixels (changed since the start) worth a fifth of its area."""
+    changed = _changed(view.before, prep, level)
+    x0, y0, x1, y1 = view.spot
+    changed[y0:y1, x0:x1] = 0
+    return int((view.model.match(prep) & changed).sum()) >= 0.2 * view.model.area
+
+
+def _dilate(mask: "np.ndarray", px: int = 2) -> "np.ndarray":
+    import cv2
+
+    return cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_RECT, (2 * px + 1, 2 * px + 1))).astype(bool)
+
+
+def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:
+    return float(((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2) ** 0.5)
+
+
+def _centroid(mask: "np.ndarray") -> Optional[tuple[float, float]]:
+    import numpy as np
+
+    ys, xs = np.nonzero(mask)
+    return (float(xs.mean()), float(ys.mean())) if len(xs) else None
+
+
+def _hue_pixels(image: "np.ndarray", hue: int, sat: int) -> int:
+    """Pixels of the object's nominal colour in a quarter-size copy of the whole
+    image: averaging 4x4 blocks removes most sensor noise and shading speckle,
+    so the count follows the object's apparent size, not its texture."""
+    import cv2
+
+    from .appearance import hue_mask
+
+    h, w = image.shape[:2]
+    small = cv2.resize(image, (max(1, w // 4), max(1, h // 4)), interpolation=cv2.INTER_AREA)
+    return int(hue_mask(cv2.cvtColor(small, cv2.COLOR_RGB2HSV), hue, sat).sum())
 
 
 def _changed(a: "Prepared", b: "Prepared", level: int) -> "np.ndarray":
@@ -335,6 +398,17 @@ class FastWatch(WatchSession):
     streak: dict[str, int] = field(default_factory=dict)
     still_since: Optional[float] = None
     last: dict[str, "Prepared"] = field(default_factory=dict)
+    grip_peak: int = 0  # the object's whole-wrist-view size (quarter scale) while held
+    grip_prev: Optional[tuple[int, int]] = None  # (grip px, wrist px) at the previous sample, while lifted
+    arrival_at: dict[str, list[tuple[float, float]]] = field(default_factory=dict)  # camera -> its last centroids
+    # New object-like pixels already at the target when the object left its spot: what the arm uncovered or
+    # a view through the lifted object, not the object put down; left out of the put-down test.
+    arrival_base: Optional[dict[str, "np.ndarray"]] = None
+    placed: bool = False  # put down at the target: losing it from the gripper is now expected
+    hidden: int = 0  # samples in a row, once lifted and still held, with no fixed camera seeing it
+    last_t: Optional[float] = None  # frame time of the previous sample
+    doubt: str = ""  # lost from the gripper while looking put down ("still" / "hidden"): the next sample decides
+    hue_sat: tuple[int, int] = (0, 0)  # the object's nominal hue and saturation (OpenCV units)
 
     def _agree(self, kind: str, now: bool) -> bool:
         n = self.streak.get(kind, 0) + 1 if now else 0
@@ -352,7 +426,7 @@ class FastWatch(WatchSession):
             return Anomaly("object_missing", self.why, sim_time=t, timestamp=stamp)
         preps = {c: prepare(f.image) for c, f in frames.items()}
         # Held: the wrist camera sees the object between the fingers.
-        wrist_px, wrist_area, wrist_cam = 0, 0, ""
+        wrist_px, wrist_area, wrist_cam, grip_px = 0, 0, "", 0
         for cam in cal.wrist_cameras():
             if cam in preps:
                 h, w = preps[cam].shape
@@ -361,11 +435,16 @@ class FastWatch(WatchSession):
                     wrist_cam = cam
                     wrist_area = (box[2] - box[0]) * (box[3] - box[1])
                     wrist_px = self.views[0].model.count(preps[cam], box)
+                    grip_px = _hue_pixels(frames[cam].image, *self.hue_sat)
         if wrist_cam and wrist_px >= s.held_min_frac * wrist_area:
             self.held = True
-        self.held_peak = max(self.held_peak, wrist_px if self.held else 0)
+        if self.held:
+            self.held_peak = max(self.held_peak, wrist_px)
+            self.grip_peak = max(self.grip_peak, grip_px)
         at_spot, in_source, at_target = 0.0, 0.0, 0.0
-        moving = False
+        moving, shown = False, False
+        judged: list[bool] = []  # per fixed camera that sees the object: put down at the target?
+        arrivals: dict[str, "np.ndarray"] = {}
         for v in self.views:
             prep = preps.get(v.camera)
             if prep is None:
@@ -373,17 +452,65 @@ class FastWatch(WatchSession):
             area = max(v.model.area, 1)
             at_spot = max(at_spot, v.model.count(prep, v.spot) / area)
             in_source = max(in_source, v.model.count(prep, v.source) / area)
-            at_target = max(at_target, _arrived(v, prep, s.diff_level))
             prev = self.last.get(v.camera)
             if prev is None or float(_changed(prev, prep, s.diff_level).mean()) > 0.002:
                 moving = True
             self.last[v.camera] = prep
-        evidence = {"wrist_px": wrist_px, "held_peak": self.held_peak, "at_spot": round(at_spot, 3),
-                    "in_source": round(in_source, 3), "at_target": round(at_target, 3)}
+            new = _arrival(v, prep, s.diff_level)
+            if new is None:
+                continue
+            at_target = max(at_target, float(new.sum()) / area)
+            if not self.held:
+                continue
+            arrivals[v.camera], still = self._resting_at_target(v, prep)
+            if _shown(v, prep, s.diff_level):
+                shown = True
+                judged.append(still)
+        # One camera is enough: containers hide objects from some views and a placed object can sit where
+        # a camera cannot tell target from source. The price: an object held in the air can project onto
+        # the target in one view (parallax) and, moving along that camera's line of sight, look still there.
+        put_down = any(judged)
+        lifted = self.held and at_spot < s.left_frac
+        if lifted and self.arrival_base is None:
+            self.arrival_base = {c: _dilate(m) for c, m in arrivals.items()}
+        # Both views of the size must shrink: the quarter-scale count is steady on large objects, the
+        # full-resolution one on small ones (whose quarter-scale edge blocks mix with the background).
+        slipping = (lifted and self.grip_prev is not None and grip_px < (1 - s.slip_drop) * self.grip_prev[0]
+                    and wrist_px < (1 - s.slip_drop) * self.grip_prev[1])
+        self.grip_prev = (grip_px, wrist_px) if lifted else None
+        gone = (self.held and wrist_px < s.lost_frac * self.held_peak and grip_px < s.lost_frac * self.grip_peak)
+        evidence = {"wrist_px": wrist_px, "held_peak": self.held_peak, "grip_px": grip_px,
+                    "grip_peak": self.grip_peak, "at_spot": round(at_spot, 3), "in_source": round(in_source, 3),
+                    "at_target": round(at_target, 3), "put_down": put_down, "hidden": self.hidden}
         item = self.task.item
-        lost = (self.held and wrist_px < s.lost_frac * self.held_peak and at_target < s.arrive_frac)
+        # Put down: still at the target in a fixed view, or lowered into a container whose walls hide
+        # it (held, yet out of every fixed view for a while).
+        why = "still" if put_down else "hidden" if self.hidden >= 2 else ""
+        self.hidden = self.hidden + 1 if (lifted and not shown and wrist_px >= s.held_min_frac * wrist_area) else 0
+        lost = False
+        timely = self.last_t is not None and t is not None and t - self.last_t <= s.rate_window_s
+        self.last_t = t
+        if not timely:
+            # Too sparse for rates and stillness: lost once gone from the gripper, unless some fixed camera
+            # sees it at the target.
+            lost = not self.placed and self.held and wrist_px < s.lost_frac * self.held_peak and \
+                at_target < s.arrive_frac
+            self.doubt = ""
+        elif not self.placed:
+            if self.doubt:
+                # The last sample lost it from the gripper while it looked put down. The cameras are read
+                # one after another while the arm moves, so one frame set can mix moments: believe the
+                # put-down only if this sample agrees (still put down, or still out of every fixed view).
+                self.placed = bool(why) if self.doubt == "still" else not shown
+                lost = not self.placed and (gone or slipping)
+                self.doubt = ""
+            elif gone or slipping:
+                self.doubt = why
+                lost = not why
         if self._agree("object_lost", lost):
-            return Anomaly("object_lost", f"the {item} is no longer in the gripper and not in the {self.task.target}",
+            what = ("is slipping out of the gripper" if timely and slipping and not gone
+                    else "is no longer in the gripper")
+            return Anomaly("object_lost", f"the {item} {what} and not in the {self.task.target}",
                            camera=wrist_cam, sim_time=t, timestamp=stamp, evidence=evidence)
         displaced = (not self.held and at_spot < s.left_frac and in_source >= s.left_frac
                      and self._moved_away(preps))
@@ -400,6 +527,23 @@ class FastWatch(WatchSession):
                     return Anomaly("no_progress", f"nothing in view changed for {t - self.still_since:.1f} s",
                                    sim_time=t, timestamp=stamp, evidence=evidence)
         return None
+
+    def _resting_at_target(self, v: _View, prep: "Prepared") -> tuple["np.ndarray", bool]:
+        """Put down, as camera ``v`` sees it: object pixels newly at the target (a
+        little around it too: an object on a container's rim), leaving out those
+        there when it was lifted, that stayed put for two intervals in a row.
+        Returns the new pixels near the target and the verdict."""
+        s = self.mon.settings
+        near = _arrival(v, prep, s.diff_level, _grow(v.target, 6, prep.shape))  # type: ignore[arg-type]
+        assert near is not None  # only called for views with a target
+        base = (self.arrival_base or {}).get(v.camera)
+        fresh = near.astype(bool) if base is None else near.astype(bool) & ~base
+        centre = _centroid(fresh) if float(fresh.sum()) / max(v.model.area, 1) >= s.arrive_frac / 2 else None
+        track = self.arrival_at.pop(v.camera, [])
+        track = (track + [centre])[-3:] if centre is not None else []
+        if track:
+            self.arrival_at[v.camera] = track
+        return near, len(track) == 3 and all(_dist(a, b) <= s.still_px for a, b in zip(track, track[1:]))
 
     def _moved_away(self, preps: Mapping[str, "Prepared"]) -> bool:
         """The object's blob is found elsewhere in the source, far from its spot."""

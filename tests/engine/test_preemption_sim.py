@@ -69,6 +69,26 @@ def test_object_removed_mid_carry_is_preempted(sim: dict[str, Any]) -> None:
     assert lesson and lesson[0].data["preempted"] and "pick_and_place" in lesson[0].content
 
 
+def test_slip_during_carry_is_preempted(sim: dict[str, Any]) -> None:
+    """The grip weakens mid-carry: the open-loop policy would carry on; the
+    monitor sees the object shrink away in the wrist view and halts the arm."""
+    from omniact_sim_mujoco.perturb import Perturbation
+
+    from omniact_sdk.monitors.fast import FastMonitor
+
+    world = sim["world"]
+    world.perturbations.schedule(Perturbation(kind="slip_after_lift", phase="carry", delay=0.1))
+    out = _run(sim, FastMonitor(sim["calibration"]))
+    assert out.result.code.value == "PREEMPTED", out.result
+    pre = out.result.data["preemption"]
+    assert pre["anomaly"]["kind"] == "object_lost"
+    assert pre["anomaly"]["evidence"]["put_down"] is False
+    onset = next(e for e in world.oracle().perturbations if e.kind == "slip_after_lift").sim_time
+    assert pre["halted_clock"] > onset
+    assert out.result.data["last_progress"]["note"] == "carry"
+    assert not sim["devices"]["arm"].get_state().moving
+
+
 def test_crashing_monitor_still_halts_the_arm(sim: dict[str, Any]) -> None:
     from omniact_sdk.monitors.fast import FastMonitor
 
