@@ -111,7 +111,7 @@ def failed(info: dict[str, Any]) -> bool:
 def replay(base: str, options: dict[str, Any], period: float = 0.1) -> list[tuple[float, Any]]:
     import numpy as np
 
-    from omniact_sdk.hal.camera import Frame
+    from omniact_sdk.bench._monitor_sim import _frames
     from omniact_sdk.monitors.base import WatchTask
     from omniact_sdk.monitors.fast import FastMonitor
 
@@ -122,8 +122,7 @@ def replay(base: str, options: dict[str, Any], period: float = 0.1) -> list[tupl
     task = WatchTask("pick_and_place", {"item_name": tr["item"], "source": tr["source"], "target": tr["target"]})
 
     def frameset(i: int) -> dict[str, Any]:
-        return {c: Frame(image=np.asarray(frames[i][k]), timestamp=float(times[i]), camera=c,
-                         sim_time=float(times[i])) for k, c in enumerate(CAMS)}
+        return _frames({c: np.asarray(frames[i][k]) for k, c in enumerate(CAMS)}, float(times[i]))
 
     out = []
     for phase in (0.0, 0.02, 0.04, 0.06, 0.08):

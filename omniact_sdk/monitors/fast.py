@@ -240,33 +240,36 @@ class FastMonitor(Monitor):
         return verdict, achieved, {"cameras": per_cam}
 
 
-def _arrival(view: _View, prep: "Prepared", level: int, box: Optional[Box] = None) -> Optional["np.ndarray"]:
+def _new_pixels(view: _View, prep: "Prepared", level: int) -> "np.ndarray":
+    """Object-like pixels that changed since the *before* frame (0/1, whole frame)."""
+    return view.model.match(prep) & _changed(view.before, prep, level)
+
+
+def _arrival(view: _View, new: "np.ndarray", box: Optional[Box] = None) -> Optional["np.ndarray"]:
     """The new object-like pixels in the target region (or ``box``; 0/1, in its
     coordinates), leaving out where it overlaps the source region."""
     if view.target is None:
         return None
     x0, y0, x1, y1 = box or view.target
-    new = view.model.match(prep, (x0, y0, x1, y1)) & _changed(view.before, prep, level)[y0:y1, x0:x1]
+    out = new[y0:y1, x0:x1].copy()
     sx0, sy0, sx1, sy1 = view.source
     ox0, oy0, ox1, oy1 = max(x0, sx0), max(y0, sy0), min(x1, sx1), min(y1, sy1)
     if ox0 < ox1 and oy0 < oy1:  # from this camera the two places overlap: that part proves nothing
-        new[oy0 - y0:oy1 - y0, ox0 - x0:ox1 - x0] = 0
-    return new
+        out[oy0 - y0:oy1 - y0, ox0 - x0:ox1 - x0] = 0
+    return out
 
 
 def _arrived(view: _View, prep: "Prepared", level: int) -> float:
     """New object-like pixels in the target region, as a fraction of the object's learned area."""
-    new = _arrival(view, prep, level)
+    new = _arrival(view, _new_pixels(view, prep, level))
     return 0.0 if new is None else float(new.sum()) / max(view.model.area, 1)
 
 
-def _shown(view: _View, prep: "Prepared", level: int) -> bool:
+def _shown(view: _View, new: "np.ndarray") -> bool:
     """The object is in this fixed view somewhere off its old spot: new
-    object-like pixels (changed since the start) worth a fifth of its area."""
-    changed = _changed(view.before, prep, level)
+    object-like pixels worth a fifth of its area."""
     x0, y0, x1, y1 = view.spot
-    changed[y0:y1, x0:x1] = 0
-    return int((view.model.match(prep) & changed).sum()) >= 0.2 * view.model.area
+    return int(new.sum()) - int(new[y0:y1, x0:x1].sum()) >= 0.2 * view.model.area
 
 
 def _dilate(mask: "np.ndarray", px: int = 2) -> "np.ndarray":
@@ -456,14 +459,14 @@ class FastWatch(WatchSession):
             if prev is None or float(_changed(prev, prep, s.diff_level).mean()) > 0.002:
                 moving = True
             self.last[v.camera] = prep
-            new = _arrival(v, prep, s.diff_level)
-            if new is None:
+            if v.target is None:
                 continue
-            at_target = max(at_target, float(new.sum()) / area)
+            new = _new_pixels(v, prep, s.diff_level)  # once per camera: the checks below slice it
+            at_target = max(at_target, float(_arrival(v, new).sum()) / area)  # type: ignore[union-attr]
             if not self.held:
                 continue
-            arrivals[v.camera], still = self._resting_at_target(v, prep)
-            if _shown(v, prep, s.diff_level):
+            arrivals[v.camera], still = self._resting_at_target(v, new)
+            if _shown(v, new):
                 shown = True
                 judged.append(still)
         # One camera is enough: containers hide objects from some views and a placed object can sit where
@@ -528,13 +531,13 @@ class FastWatch(WatchSession):
                                    sim_time=t, timestamp=stamp, evidence=evidence)
         return None
 
-    def _resting_at_target(self, v: _View, prep: "Prepared") -> tuple["np.ndarray", bool]:
+    def _resting_at_target(self, v: _View, new: "np.ndarray") -> tuple["np.ndarray", bool]:
         """Put down, as camera ``v`` sees it: object pixels newly at the target (a
         little around it too: an object on a container's rim), leaving out those
         there when it was lifted, that stayed put for two intervals in a row.
         Returns the new pixels near the target and the verdict."""
         s = self.mon.settings
-        near = _arrival(v, prep, s.diff_level, _grow(v.target, 6, prep.shape))  # type: ignore[arg-type]
+        near = _arrival(v, new, _grow(v.target, 6, new.shape))  # type: ignore[arg-type]
         assert near is not None  # only called for views with a target
         base = (self.arrival_base or {}).get(v.camera)
         fresh = near.astype(bool) if base is None else near.astype(bool) & ~base
