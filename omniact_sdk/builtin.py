@@ -28,6 +28,11 @@ class Speak(Skill):
     action_type = ActionType.TALK
     domain = Domain.CYBER
     Params = SpeakParams
+    examples = (
+        'say <hello to everyone>',
+        'announce that <dinner is ready>',
+        'tell everyone <good night>',
+    )
     sentences = ("(say|tell me|announce) {message}",)
 
     def execute(self, params: SpeakParams, ctx: SkillContext) -> SkillResult:

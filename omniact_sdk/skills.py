@@ -132,7 +132,10 @@ class Skill(ABC):
 
     Subclasses set the class attributes and implement :meth:`execute`. The
     docstring is the description shown to planners unless ``description`` is set.
-    ``sentences`` are intent templates (hassil syntax) for the offline planner.
+    ``sentences`` are intent templates (hassil syntax) for the offline planner;
+    ``examples`` are natural requests the skill serves (optionally with fixed
+    values after ``|``, as in templates), the exemplars its meaning is
+    recognised by when no template matches.
     """
 
     name: ClassVar[str]
@@ -142,6 +145,10 @@ class Skill(ABC):
     description: ClassVar[str] = ""
     aliases: ClassVar[tuple[str, ...]] = ()
     sentences: ClassVar[tuple[str, ...]] = ()
+    examples: ClassVar[tuple[str, ...]] = ()
+    #: True for a skill that only reads (a lookup, an observation), False for one
+    #: that changes something; None: inferred (sense actions read).
+    informational: ClassVar[Optional[bool]] = None
     agent: ClassVar[str] = ""
 
     @abstractmethod
@@ -275,7 +282,7 @@ class FunctionSkill(Skill):
 
     def __init__(self, fn: Callable[..., Any], *, name: str, action_type: ActionType, domain: Domain,
                  params: type[BaseModel], description: str, aliases: tuple[str, ...],
-                 sentences: tuple[str, ...], wants_ctx: bool) -> None:
+                 sentences: tuple[str, ...], wants_ctx: bool, examples: tuple[str, ...] = ()) -> None:
         self._fn = fn
         self._wants_ctx = wants_ctx
         self.name = name  # type: ignore[misc]
@@ -285,6 +292,7 @@ class FunctionSkill(Skill):
         self.description = description  # type: ignore[misc]
         self.aliases = aliases  # type: ignore[misc]
         self.sentences = sentences  # type: ignore[misc]
+        self.examples = examples  # type: ignore[misc]
 
     def execute(self, params: Any, ctx: SkillContext) -> SkillResult:
         kwargs = params.model_dump()
@@ -305,6 +313,7 @@ def skill(
     name: Optional[str] = None,
     aliases: tuple[str, ...] = (),
     sentences: tuple[str, ...] = (),
+    examples: tuple[str, ...] = (),
 ) -> Callable[[Callable[..., Any]], FunctionSkill]:
     """Turn a typed function into a skill. A first parameter named ``ctx``
     receives the :class:`SkillContext`; the others become ``Params`` fields.
@@ -335,6 +344,7 @@ def skill(
             description=(inspect.getdoc(fn) or "").strip(),
             aliases=aliases,
             sentences=sentences,
+            examples=examples,
             wants_ctx=wants_ctx,
         )
 

@@ -69,6 +69,14 @@ class StoreMemory(Skill):
     action_type = ActionType.TOOL
     domain = Domain.CYBER
     Params = StoreMemoryParams
+    examples = (
+        'remember that <I take my medicine at 9 pm>',
+        'please remember <my daughter is allergic to nuts>',
+        'keep in mind that <I like the lights dim in the evening>',
+        'note that <the plants need water on Mondays>',
+        "don't forget that <guests arrive on Friday>",
+        'from now on <always ask before playing music>',
+    )
     sentences = (
         "(remember|note|keep in mind) [that] {content}",
         "(remember|note) [that] I (prefer|like|love) {content}|category=soft_preference",

@@ -4,7 +4,7 @@ and which names of the world can fill it."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any, Mapping, Optional
 
 if TYPE_CHECKING:
     from ...skills import Skill
@@ -83,6 +83,18 @@ def vocabulary_for(name: str, prop: Optional[dict[str, Any]] = None) -> tuple[st
     if isinstance(hint, (list, tuple)):
         return tuple(str(h) for h in hint)
     return FIELD_VOCABULARY.get(name, ())
+
+
+def resolve_vocabulary(vocabulary: tuple[str, ...], world: "Mapping[str, Any]") -> tuple[str, ...]:
+    """World keys a vocabulary names; ``"light_devices|devices"`` is the first of
+    those keys that the world has (specific names when a plugin publishes them)."""
+    out: list[str] = []
+    for item in vocabulary:
+        options = [k.strip() for k in item.split("|") if k.strip()]
+        chosen = next((k for k in options if world.get(k)), options[-1] if options else "")
+        if chosen and chosen not in out:
+            out.append(chosen)
+    return tuple(out)
 
 
 def skill_fields(skill: "Skill") -> dict[str, FieldSpec]:

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Optional, Sequence, Un
 
 from ..world import names_of
 from .clauses import Atom, join_atoms
-from .fields import FieldSpec, skill_fields, vocabulary_for
+from .fields import FieldSpec, resolve_vocabulary, skill_fields, vocabulary_for
 from .text import canonical_template_units, canonical_units
 
 if TYPE_CHECKING:
@@ -200,7 +200,7 @@ class IntentMatcher:
             return TextSlotList.from_tuples([("yes", True), ("true", True), ("on", True), ("no", False),
                                              ("false", False), ("off", False)], allow_template=False)
         pairs = []
-        for key in vocab:
+        for key in resolve_vocabulary(tuple(vocab), self.world):
             for entry in self.world.get(key, []):
                 names = names_of(entry)
                 if not names:
@@ -228,7 +228,8 @@ class IntentMatcher:
     def known_names(self, skill: str, slot: str) -> list[str]:
         spec = self.fields.get(skill, {}).get(slot)
         vocab = spec.vocabulary if spec is not None else vocabulary_for(slot)
-        return [names_of(e)[0] for key in vocab for e in self.world.get(key, []) if names_of(e)]
+        return [names_of(e)[0] for key in resolve_vocabulary(tuple(vocab), self.world)
+                for e in self.world.get(key, []) if names_of(e)]
 
     # -- matching ----------------------------------------------------------
     def match(self, text: str) -> Optional[ClauseMatch]:

@@ -9,6 +9,7 @@ spoken report built from the observations."""
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 
@@ -18,16 +19,21 @@ from .clauses import split_atoms
 from .matcher import REPORT_SENTENCES, IntentMatcher, Unmatched
 from .report import ItemRecord, compose_report, describe_call, is_informational, is_physical
 from .resolve import BoundIntent, Question, bind
+from .semantic import SemanticParser
+from .understand import MAX_REQUEST_CHARS, clean_request, needs_drive, reorder, understand
 
 if TYPE_CHECKING:
     from ...skills import SkillRegistry
     from ..base import PlanningContext
+
+log = logging.getLogger("omniact.planners.intent")
 
 #: Result codes of a physical step worth another attempt (transient or recoverable).
 RETRYABLE = frozenset({ResultCode.FAILED, ResultCode.PREEMPTED, ResultCode.TIMEOUT, ResultCode.MISMATCH,
                        ResultCode.ERROR})
 # A device that missed or garbled one command usually takes the same command again.
 CYBER_RETRYABLE = frozenset({ResultCode.TIMEOUT, ResultCode.MISMATCH})
+#: Values for required parameters no clause mentions (a skill's own defaults always stand).
 DEFAULTS: dict[str, Any] = {"with_item": "none", "pick_and_place.source": "table"}
 REPORT_POLICIES = ("auto", "requested", "always", "never")
 
@@ -60,7 +66,15 @@ class IntentPlanner:
 
     def __init__(self, *, world: Optional[Mapping[str, Sequence[str]]] = None, max_retries: int = 2,
                  defaults: Optional[Mapping[str, Any]] = None, report: str = "auto", reobserve: bool = True,
-                 report_sentences: Sequence[str] = REPORT_SENTENCES, cyber_retries: int = 1) -> None:
+                 report_sentences: Sequence[str] = REPORT_SENTENCES, cyber_retries: int = 1,
+                 understanding: str = "meaning", threshold: float = 0.42, encoder: Any = None) -> None:
+        if understanding not in ("meaning", "templates"):
+            raise ValueError(f"understanding must be 'meaning' or 'templates', not {understanding!r}")
+        self.understanding = understanding
+        self.threshold = threshold
+        self._encoder = encoder
+        self._semantic: dict[tuple[int, int, str], SemanticParser] = {}
+        self._indexes: dict[tuple[int, int, str], Any] = {}
         if report not in REPORT_POLICIES:
             raise ValueError(f"report must be one of {', '.join(REPORT_POLICIES)}, not {report!r}")
         if max_retries < 0:
@@ -88,26 +102,103 @@ class IntentPlanner:
             self._matchers[key] = m
         return m
 
+    def semantic(self, registry: "SkillRegistry",
+                 world: Optional[Mapping[str, Sequence[str]]] = None) -> Optional[SemanticParser]:
+        """The meaning parser for this registry and world (cached); None with ``understanding="templates"``."""
+        if self.understanding == "templates":
+            return None
+        try:
+            import numpy  # noqa: F401  (the nlu extra)
+        except ImportError:
+            log.warning("intent planner: NumPy is not installed (pip install 'omniact-sdk[nlu]'); "
+                        "understanding falls back to the sentence templates")
+            self.understanding = "templates"
+            return None
+        w = {k: list(v) for k, v in (world or self.world).items()}
+        key = (id(registry), len(registry), repr(sorted(w.items())))
+        p = self._semantic.get(key)
+        if p is None:
+            from ...nlu.encoder import default_encoder
+
+            encoder = self._encoder or default_encoder()
+            index = self._indexes.get((id(registry), len(registry), encoder.name))
+            p = SemanticParser(registry, w, encoder, threshold=self.threshold, index=index)
+            self._indexes[(id(registry), len(registry), encoder.name)] = p.index
+            if len(self._semantic) > 8:
+                self._semantic.clear()
+            self._semantic[key] = p
+        return p
+
     def parse(self, request: str, registry: "SkillRegistry",
               world: Optional[Mapping[str, Sequence[str]]] = None) -> Plan:
         """Request -> plan (no execution, no state)."""
         matcher = self.matcher(registry, world)
+        semantic = self.semantic(registry, world)
         plan = Plan(request=request)
-        for seg in matcher.segment(split_atoms(request)):
+        text = clean_request(request)
+        if not text:
+            plan.questions.append(Question(request, "I did not hear a request. What should I do?"))
+            return plan
+        if len(text) > MAX_REQUEST_CHARS:
+            plan.questions.append(Question(text[:80], f"That request is {len(text)} characters long; I take at most "
+                                                      f"{MAX_REQUEST_CHARS}. Could you say it in a few sentences?"))
+            return plan
+        atoms = split_atoms(reorder(text))
+        segments = matcher.segment(atoms)
+        atoms_of: dict[int, list[Any]] = {}
+        pointer = 0
+        for i, seg in enumerate(segments):
             if isinstance(seg, Unmatched):
-                plan.questions.append(Question(seg.text, seg.question))
-            elif seg.is_report:
+                k = next((k for k in range(pointer, len(atoms)) if atoms[k].text == seg.text), None)
+                if k is not None:
+                    atoms_of[i] = [atoms[k]]
+                    pointer = k + 1
+        for u in understand(segments, atoms_of, matcher, semantic):
+            if u.question:
+                plan.questions.append(Question(u.text, u.question))
+            elif u.report:
                 plan.report_requested = True
-            else:
+            for seg in u.matches:
                 assert seg.skill is not None
                 bound = bind(seg, registry, matcher.fields[seg.skill.name], self.defaults)
                 if isinstance(bound, Question):
                     plan.questions.append(bound)
-                else:
-                    plan.items.extend(_record(b) for b in _each_instance(bound, seg.slot_text, matcher.world))
+                    continue
+                instances = _each_instance(bound, seg.slot_text, matcher.world) if not seg.template.startswith(
+                    "meaning:") else [bound]
+                for b in instances:
+                    self._drive_first(plan, b, registry, semantic)
+                    plan.items.append(_record(b))
         if not plan.items and not plan.questions and not plan.report_requested:
             plan.questions.append(Question(request, f"I did not understand \"{request}\". What should I do?"))
         return plan
+
+    def _drive_first(self, plan: Plan, bound: BoundIntent, registry: "SkillRegistry",
+                     semantic: Optional[SemanticParser]) -> None:
+        """A look at something in the home needs the base there first."""
+        if semantic is None or ActionType(bound.skill.action_type) is not ActionType.SENSE:
+            return
+        drive = next((s for s in registry if ActionType(s.action_type) is ActionType.ACT
+                      and any("places" in f.vocabulary for f in semantic.fields[s.name].values())), None)
+        if drive is None:
+            return
+        slot = next(n for n, f in semantic.fields[drive.name].items() if "places" in f.vocabulary)
+        place, explicit = needs_drive(bound.call.parameters, bound.clause, semantic)
+        if not place:
+            return
+        last_drive = next((i for i in reversed(plan.items) if i.skill.name == drive.name), None)
+        last_act = next((i for i in reversed(plan.items) if ActionType(i.skill.action_type) is ActionType.ACT), None)
+        if last_drive is not None and str(last_drive.call.parameters.get(slot, "")).lower() == place.lower():
+            return
+        if not explicit and (last_drive is not None or last_act is not None):
+            return  # "go to the kitchen and see if the cup is there": already where the user sent it
+        params = {slot: place}
+        for name, spec in semantic.fields[drive.name].items():
+            if name != slot and not spec.required and name in self.defaults:
+                params[name] = self.defaults[name]
+        call = SkillCall(action=drive.name, action_type=ActionType(drive.action_type), parameters=params,
+                         agent=drive.agent)
+        plan.items.append(ItemRecord(clause=bound.clause, skill=drive, call=call))
 
     # -- the loop ----------------------------------------------------------
     def reset(self) -> None:

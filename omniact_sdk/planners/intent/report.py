@@ -40,6 +40,9 @@ class ItemRecord:
 
 def is_informational(skill: "Skill") -> bool:
     """Sense actions and query-like tools: their results are what the user wants to hear."""
+    declared = getattr(skill, "informational", None)
+    if declared is not None:
+        return bool(declared)
     if ActionType(skill.action_type) is ActionType.SENSE:
         return True
     return ActionType(skill.action_type) is ActionType.TOOL and bool(_INFO_TOOL.match(skill.name))

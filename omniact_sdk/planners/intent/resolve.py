@@ -84,8 +84,8 @@ def bind(match: ClauseMatch, registry: "SkillRegistry", specs: Mapping[str, Fiel
             return Question(match.clause if hasattr(match, "clause") else match.text,
                             f"In \"{match.text}\", {exc}. What should it be?")
     for name, spec in specs.items():
-        if name in params:
-            continue
+        if name in params or (spec.has_default and not spec.required):
+            continue  # the skill's own default stands (pick_and_place finds where the object is)
         for key in (f"{skill.name}.{name}", name):
             if key in defaults:
                 params[name] = defaults[key]

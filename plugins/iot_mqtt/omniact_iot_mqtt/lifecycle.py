@@ -45,8 +45,33 @@ def omniact_runtime_started(runtime: "Runtime") -> None:
     if problem:
         log.warning("MQTT not ready at start-up: %s", problem)
         return
+    if settings.simulate_devices:
+        _await_simulated(hub, runtime.resources["iot_mqtt.simulated_home"], settings.connect_timeout)
     names = runtime.world.setdefault("devices", [])
+    options = runtime.world.setdefault("options", [])
     for spec in hub.devices():
         label = "|".join(dict.fromkeys(l.lower() for l in spec.labels()))
         if label not in names:
             names.append(label)
+        # Per kind as well ("light_devices"): a light skill must not be offered the audio player.
+        by_kind = runtime.world.setdefault(f"{spec.kind}_devices", [])
+        if label not in by_kind:
+            by_kind.append(label)
+        choices = spec.capabilities.get("options")
+        if isinstance(choices, list) and choices:
+            # "device=opt;opt": what a select device accepts, so a planner can ask instead of guessing.
+            for name in dict.fromkeys(l.lower() for l in spec.labels()):
+                options.append(f"{name}=" + ";".join(str(c) for c in choices))
+
+
+def _await_simulated(hub: object, home: object, timeout: float) -> None:
+    """The simulated home publishes while the hub syncs: wait (bounded) until every
+    simulated device is discovered, so that the names a planner sees do not depend
+    on which announcement won the race."""
+    import time
+
+    want = len(getattr(home, "devices", ()))
+    deadline = time.monotonic() + timeout
+    while len(hub.devices()) < want and time.monotonic() < deadline:  # type: ignore[attr-defined]
+        time.sleep(0.02)
+        hub.ready(max(0.0, deadline - time.monotonic()))  # type: ignore[attr-defined]

@@ -62,9 +62,13 @@ def _unavailable(exc: Exception) -> SkillResult:
 
 
 class PickAndPlaceParams(SkillParams):
-    item_name: str = Field(min_length=1, description="object to move (name or class, e.g. pillbox, bowl, water)")
-    source: str = Field(default="", description="where it is now: tray, basket or table ('' = wherever it is)")
-    target: str = Field(min_length=1, description="where to put it: tray, basket or table")
+    # The arm reaches the desk's containers only: a planner must not send it to the sofa.
+    item_name: str = Field(min_length=1, description="object to move (name or class, e.g. pillbox, bowl, water)",
+                           json_schema_extra={"vocabulary": ["objects"]})
+    source: str = Field(default="", description="where it is now: tray, basket or table ('' = wherever it is)",
+                        json_schema_extra={"vocabulary": ["containers"]})
+    target: str = Field(min_length=1, description="where to put it: tray, basket or table",
+                        json_schema_extra={"vocabulary": ["containers"]})
 
 
 class PickAndPlace(Skill):
@@ -77,6 +81,23 @@ class PickAndPlace(Skill):
     domain = Domain.PHYSICAL
     agent = "ur5e_arm"
     Params = PickAndPlaceParams
+    examples = (
+        'put the cup in the basket',
+        'move the book to the tray',
+        'take the bottle off the tray and put it on the table',
+        'place the sponge on the tray',
+        'could you drop the pillbox into the basket',
+        'put it back on the table',
+        'chuck the bottle in the basket',
+        'the book goes on the tray',
+        'I need the pills on the table',
+        'pick up the mug and set it on the tray',
+        'tidy the bowls into the basket',
+        'stick the sponge in the basket',
+        'get the book out of the basket and onto the table',
+        'bring the bottle over to the tray',
+        'grab the cup and put it on the table',
+    )
     sentences = (
         "(put|place|move) [the] {item_name} (from|off|out of) [the] {source} (in|into|onto|on|to) [the] {target}",
         "(pick up|take|grab|get) [the] {item_name} (from|off|out of) [the] {source} and (put|place|drop|move) "
@@ -132,6 +153,19 @@ class NavigateTo(Skill):
     domain = Domain.PHYSICAL
     agent = "keenon_robot"
     Params = NavigateToParams
+    examples = (
+        'go to the kitchen',
+        'head over to the living room',
+        'drive to the front door',
+        'come back to the station',
+        'go to the couch',
+        'roll over to the corner',
+        'take yourself to the entrance',
+        'move to the kitchen please',
+        'return to the living room',
+        'go back to the manipulation station',
+        'make your way to the sofa',
+    )
     sentences = (
         "(go|move|navigate|drive|head) [over] to [the] {target_location} [area]",
         "(go|come) (in|into) [the] {target_location}",
@@ -209,7 +243,8 @@ class NavigateTo(Skill):
 
 
 class GetObservationParams(SkillParams):
-    target: str = Field(default="", description="object, furniture or place to check; '' = the current view")
+    target: str = Field(default="", description="object, furniture or place to check; '' = the current view",
+                        json_schema_extra={"vocabulary": ["objects", "furniture", "containers", "places"]})
 
 
 class GetObservation(Skill):
@@ -221,6 +256,24 @@ class GetObservation(Skill):
     action_type = ActionType.SENSE
     domain = Domain.PHYSICAL
     Params = GetObservationParams
+    examples = (
+        'is the umbrella still there',
+        'check whether the remote is on the sofa',
+        'look for the book',
+        'can you see the cup',
+        'where is the remote',
+        'is the book on the coffee table',
+        'have a look at the tray',
+        'what do you see',
+        'look around',
+        'is the cup on the kitchen counter',
+        'check if the umbrella is in its stand',
+        'find the remote control',
+        'see if the bottle is on the tray',
+        'where did the sponge go',
+        'is there a cup in the kitchen',
+        'go check on the plant',
+    )
     sentences = (
         "check (whether|if) [the] {target} is [still] (there|here|present|in place)",
         # "... is on the sofa": the place was reached by the previous step; the object is what to look for

@@ -27,7 +27,7 @@ class AudioParams(SkillParams):
     action: Literal["play", "pause", "resume", "stop", "set_volume"] = Field(
         default="play", description="play (an audio type and/or track), pause, resume, stop, or set_volume.")
     audio_type: Optional[str] = Field(default=None, max_length=64,
-                                      description="Kind of audio, e.g. 'white noise', 'rain', 'music'.")
+                                      description="Kind of audio, e.g. 'white noise', 'rain', 'music', 'nature', 'podcast'.")
     track: Optional[str] = Field(default=None, max_length=128, description="A specific track to play.")
     volume: Optional[int] = Field(default=None, ge=0, le=100, description="Volume in percent.")
 
@@ -41,6 +41,30 @@ class PlayAudio(MqttSkill):
     domain = Domain.CYBER
     Params = AudioParams
     kind = AUDIO
+    examples = (
+        'put on some music|action=play',
+        'play something relaxing|action=play',
+        'I want to listen to music|action=play',
+        'play white noise|action=play',
+        'some rain sounds please|action=play',
+        'put a podcast on|action=play',
+        'play nature sounds|action=play',
+        "it's too quiet in here, some music maybe|action=play",
+        'pause the music|action=pause',
+        'hold the audio for a second|action=pause',
+        'resume the music|action=resume',
+        'keep playing the podcast|action=resume',
+        'stop the music|action=stop',
+        'silence the speaker|action=stop',
+        'enough music for now|action=stop',
+        'turn the speaker off|action=stop',
+        'volume to 30 percent|action=set_volume',
+        'turn the music down to 20|action=set_volume',
+        'make the speaker louder, 60 percent|action=set_volume',
+        'set the audio player volume to 40|action=set_volume',
+        'play the track <Ocean Waves>|action=play',
+        'play music at 25 percent volume|action=play',
+    )
     sentences = (
         "play [some] {audio_type}|action=play",
         "play [some] {audio_type} (at|with) [volume] {volume}[ ]%|action=play",

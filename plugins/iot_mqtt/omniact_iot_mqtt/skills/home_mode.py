@@ -7,7 +7,7 @@ from __future__ import annotations
 import re
 from typing import Callable, Optional
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from omniact_sdk.actions import ActionType, Domain, ResultCode, SkillResult
 from omniact_sdk.plugins import hookimpl
@@ -20,11 +20,18 @@ from ._common import MqttSkill, Refused, pick_device, verified
 
 class HomeModeParams(SkillParams):
     device: str = Field(default="", max_length=128,
-                        description="Mode controller name, e.g. 'home mode' or 'water heater'.")
+                        description="Mode controller name, e.g. 'home mode' or 'water heater'.",
+                        json_schema_extra={"vocabulary": ["select_devices|devices"]})
     option_id: Optional[int] = Field(default=None, ge=1, le=256,
                                      description="1-based position in the device's option list.")
     option_text: Optional[str] = Field(default=None, max_length=128,
                                        description="The option's label, e.g. 'sleep' or '55°C'.")
+
+    @model_validator(mode="after")
+    def _one_option(self) -> "HomeModeParams":
+        if self.option_id is None and not (self.option_text or "").strip():
+            raise ValueError("say which option: option_text (its label) or option_id (its number)")
+        return self
 
 
 def option_key(text: str) -> str:
@@ -43,6 +50,19 @@ class SetHomeMode(MqttSkill):
     domain = Domain.CYBER
     Params = HomeModeParams
     kind = SELECT
+    examples = (
+        'switch the house to sleep mode',
+        "put the home in away mode, we're leaving",
+        'movie night, set the house up for it',
+        "we're back home, normal mode please",
+        'reading mode for the house',
+        'set the water heater to 50 degrees',
+        'hot water to 60',
+        'change the boiler temperature to 45',
+        'the house should be in away mode',
+        'activate night mode for the house',
+        'set home mode to reading',
+    )
     sentences = (
         "(set|switch|change|put) [the] {device} [mode] to {option_text}",
         "set [the] {device}['s] [target] temperature to {option_text}",

@@ -22,9 +22,12 @@ _GENERIC = ("light", "the light", "lights", "lamp")
 
 class LightParams(SkillParams):
     device: str = Field(default="", max_length=128,
-                        description="Light name as discovered, e.g. 'living room light'; empty: the default light.")
+                        description="Light name as discovered, e.g. 'living room light'; empty: the default light.",
+                        json_schema_extra={"vocabulary": ["light_devices|devices"]})
     action: Literal["on", "off", "toggle", "brighten", "dim"] = Field(
-        description="on (optionally at a brightness), off, toggle, or brighten/dim by a step.")
+        description="on (optionally at a brightness), off, toggle, or brighten/dim by a step.",
+        # "dim the lamp to 30%" is a level, not a step: said with to/at, brighten and dim mean on.
+        json_schema_extra={"with_level": {"brighten": "on", "dim": "on"}})
     brightness: Optional[int] = Field(
         default=None, ge=0, le=100,
         description="Percent. With on: the level to set. With brighten/dim: the step (default 20).")
@@ -55,6 +58,33 @@ class ControlLight(MqttSkill):
     domain = Domain.CYBER
     Params = LightParams
     kind = LIGHT
+    examples = (
+        'turn the light on|action=on',
+        'lights on please|action=on',
+        'switch the lamp off|action=off',
+        'lights off|action=off',
+        "it's too dark in here|action=on",
+        "I can't see anything, it's so dark|action=on",
+        'give me some light|action=on',
+        'kill the lights|action=off',
+        "shut the lamp off, I'm going to sleep|action=off",
+        'no more light please|action=off',
+        'make the light brighter|action=brighten',
+        'a bit more light please|action=brighten',
+        'the light is too dim|action=brighten',
+        'the lamp is too bright|action=dim',
+        'the light is too harsh, tone it down|action=dim',
+        'make it a little darker|action=dim',
+        'set the lamp to 40 percent|action=on',
+        'light at half brightness|action=on',
+        'put the lights at 70%|action=on',
+        'dim the lamp to 20 percent|action=on',
+        'brighten the light by 10 percent|action=brighten',
+        'lower the light by 15%|action=dim',
+        'flip the light switch|action=toggle',
+        'toggle the lamp|action=toggle',
+        'light up the room|action=on',
+    )
     sentences = (
         "(turn|switch) on [the] {device}|action=on",
         "(turn|switch) [the] {device} on|action=on",

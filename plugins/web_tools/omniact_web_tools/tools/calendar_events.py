@@ -103,10 +103,23 @@ class CalendarEvents(WebTool):
     """List calendar events between two times (default: the rest of today)."""
 
     name = "calendar_events"
+    informational = True
     Params = Params
     Result = Result
     Settings = Settings
     service = "ics"
+    examples = (
+        'what does my schedule look like today|start=today',
+        'how busy am I tomorrow|start=tomorrow',
+        "what's on my calendar today|start=today",
+        'do I have any appointments tomorrow|start=tomorrow',
+        'what meetings do I have today|start=today',
+        'am I free tomorrow|start=tomorrow',
+        "what's my schedule for today|start=today",
+        'anything planned for tomorrow|start=tomorrow',
+        'read my agenda',
+        'what events do I have on <2026-06-01>',
+    )
     sentences = (
         "what is on my (calendar|schedule|agenda) [today]|start=now",
         "what is on my (calendar|schedule|agenda) tomorrow|start=tomorrow",

@@ -68,9 +68,19 @@ class CurrentTime(WebTool):
     """The current date and time, locally or in another time zone or city."""
 
     name = "current_time"
+    informational = True
     Params = Params
     Result = Result
     service = "local"
+    examples = (
+        'what time is it',
+        "what's the time right now",
+        'tell me the time',
+        'what time is it in <Tokyo>',
+        'current time in <London>',
+        "what's today's date",
+        'what day is it today',
+    )
     sentences = (
         "(what time is it|what is the time|tell me the time) [now]",
         "(what time is it|what is the time) in {timezone}",

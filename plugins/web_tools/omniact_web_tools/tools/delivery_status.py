@@ -97,10 +97,19 @@ class DeliveryStatus(WebTool):
     expected delivery date and the latest tracking events."""
 
     name = "delivery_status"
+    informational = True
     Params = Params
     Result = Result
     Settings = Settings
     service = "aftership"
+    examples = (
+        'where is my package <AB12345>',
+        'track parcel <1Z999>',
+        'has my delivery arrived yet',
+        "what's the status of my order <XY123>",
+        'when will my parcel come',
+        'check the shipping status of tracking number <123456>',
+    )
     sentences = (
         "(where is|track) [my] (parcel|package|delivery) {tracking_number}",
         "(check|what is) the (delivery|shipping|tracking) status (of|for) {tracking_number}",

@@ -51,10 +51,20 @@ class EncyclopediaSummary(WebTool):
     """A short encyclopedia summary of a topic (a few sentences)."""
 
     name = "encyclopedia_summary"
+    informational = True
     Params = Params
     Result = Result
     Settings = Settings
     service = "wikipedia"
+    examples = (
+        'tell me about <the Eiffel Tower>',
+        'what is <photosynthesis>',
+        'who was <Ada Lovelace>',
+        'give me a summary of <the Roman Empire>',
+        'what does the encyclopedia say about <volcanoes>',
+        'look up <jazz> on wikipedia',
+        'explain what <a robot arm> is',
+    )
     sentences = (
         "(what is|what are|who is|who was) [a|an|the] {title} (according to|on|in) (wikipedia|the encyclopedia)",
         "(look up|summarize) {title} (on wikipedia|in the encyclopedia)",

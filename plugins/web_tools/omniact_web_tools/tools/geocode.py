@@ -54,10 +54,19 @@ class Geocode(WebTool):
     """Find the coordinates of a place or address (latitude, longitude, full name)."""
 
     name = "geocode"
+    informational = True
     Params = Params
     Result = Result
     Settings = Settings
     service = "nominatim"
+    examples = (
+        'where is <the Colosseum> on the map',
+        'find the coordinates of <Paris>',
+        'locate <Central Park>',
+        'what are the coordinates of <Mount Fuji>',
+        'show me where <the town hall> is on a map',
+        'latitude and longitude of <the station>',
+    )
     sentences = (
         "(where is|find|locate|show me) {query} on the map",
         "geocode {query}",

@@ -63,10 +63,19 @@ class GetChecklist(WebTool):
     its steps in order and which are done."""
 
     name = "get_checklist"
+    informational = True
     Params = Params
     Result = Result
     Settings = Settings
     service = "vikunja"
+    examples = (
+        'read me the <bedtime> checklist',
+        'what are the steps for <cleaning the kitchen>',
+        'show the checklist for <packing>',
+        "what's on the <morning routine> list",
+        'go through the <watering> checklist with me',
+        'which steps are left on the <laundry> checklist',
+    )
     sentences = (
         "(check|get|show|read) [me] the [simple] steps (for|of|to) {name}",
         "(get|show|read|open) [me] [the] {name} checklist",

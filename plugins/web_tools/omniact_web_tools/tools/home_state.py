@@ -23,7 +23,8 @@ _ATTR_LIMIT = 20  # attributes kept in the result (some entities carry hundreds)
 
 class Params(SkillParams):
     entity_id: str = Field(min_length=1, max_length=255,
-                           description="Entity id such as light.entrance, or its friendly name ('entrance light').")
+                           description="Entity id such as light.entrance, or its friendly name ('entrance light').",
+                           json_schema_extra={"vocabulary": ["devices"]})
 
 
 class Result(ResultModel):
@@ -70,10 +71,23 @@ class HomeState(WebTool):
     door open/closed) from the home automation hub."""
 
     name = "home_state"
+    informational = True
     Params = Params
     Result = Result
     Settings = ToolSettings
     service = "home_assistant"
+    examples = (
+        'is the hallway light on',
+        'is the front door open',
+        "what's the temperature in the living room",
+        'what is the AC set to',
+        'is the music playing',
+        'which mode is the house in',
+        "what's the water heater at right now",
+        'check the state of the sensor',
+        'are the lights still on',
+        'is the air conditioner running',
+    )
     sentences = (
         "(is|are) [the] {entity_id} (on|off|open|closed)",
         "(what is|what's) the (state|status|reading) of [the] {entity_id}",

@@ -23,7 +23,7 @@ from ..settings import ToolSettings, UrlStr
 
 class Params(SkillParams):
     feed: Optional[str] = Field(default=None, max_length=100,
-                                description="Which news feed, e.g. 'world' or 'tech'; empty: the default feed.")
+                                description="Which news feed, e.g. 'world', 'tech' or 'local'; empty: the default feed.")
 
 
 class Headline(ResultModel):
@@ -64,10 +64,20 @@ class NewsHeadlines(WebTool):
     """The latest news headlines from a feed (world, tech, local, ...)."""
 
     name = "news_headlines"
+    informational = True
     Params = Params
     Result = Result
     Settings = Settings
     service = "rss"
+    examples = (
+        "what's in the news",
+        'read me the headlines',
+        'any news today',
+        "what's happening in the world",
+        'latest tech news',
+        'give me the local news',
+        "what are today's top stories",
+    )
     sentences = (
         "(what is|what's) [in] the news [today]",
         "(read|tell) me the [latest] (news|headlines)",

@@ -151,10 +151,28 @@ class QueryWeather(WebTool):
     it will rain (precipitation probability plus a yes/no answer)."""
 
     name = "query_weather_api"
+    informational = True
     Params = Params
     Result = Result
     Settings = Settings
     service = "open_meteo"
+    examples = (
+        'how warm will it be tomorrow|query=temperature tomorrow',
+        'is it sunny today|query=weather today',
+        'will it rain today|query=rain today',
+        'do I need an umbrella today|query=rain today',
+        'is it going to be wet later|query=rain today',
+        'any rain tomorrow|query=rain tomorrow',
+        "what's the weather like|query=weather today",
+        "how's the weather today|query=weather today",
+        "what's the forecast for tomorrow|query=weather tomorrow",
+        'how hot is it outside|query=temperature today',
+        'how cold will it be tomorrow|query=temperature tomorrow',
+        "what's the temperature outside|query=temperature today",
+        'weather in <Paris>|query=weather today',
+        'is it raining in <London>|query=rain today',
+        'should I take a jacket tomorrow|query=weather tomorrow',
+    )
     sentences = (
         "(check|see|tell me|find out) (whether|if) it (is|will be) going to rain [today] [in {location}]|query=rain today",
         "(check|see|tell me|find out) (whether|if) it (will|is going to) rain [today] [in {location}]|query=rain today",

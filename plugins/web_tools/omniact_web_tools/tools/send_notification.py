@@ -89,6 +89,14 @@ class SendNotification(WebTool):
     Result = Result
     Settings = Settings
     service = "ntfy"
+    examples = (
+        'send a notification to my phone saying <dinner is ready>',
+        'notify me that <the laundry is done>',
+        'ping my phone: <call mom>',
+        'push a message to my phone that <the door is open>',
+        'alert me that <the oven is on>',
+        'text my phone a reminder to <buy milk>',
+    )
     sentences = (
         "(notify|alert) me [that] {message}",
         "send [me] a (notification|push message|alert) [saying|that] {message}",

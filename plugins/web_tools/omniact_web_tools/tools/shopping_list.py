@@ -109,6 +109,18 @@ class ShoppingList(WebTool):
     Result = Result
     Settings = Settings
     service = "grocy"
+    examples = (
+        "what's on my shopping list|action=list",
+        'read me the groceries list|action=list',
+        'what do I need to buy|action=list',
+        'add <oat milk> to the shopping list|action=add',
+        'put <bananas> on the grocery list|action=add',
+        "we're out of <coffee>, add it to the list|action=add",
+        'I need to buy <batteries>|action=add',
+        'remove <eggs> from the shopping list|action=remove',
+        'cross <butter> off the list|action=remove',
+        "we don't need <milk> anymore, take it off the list|action=remove",
+    )
     sentences = (
         "(what is|what's) on [my|the] shopping list|action=list",
         "(read|show) [me] [my|the] shopping list|action=list",

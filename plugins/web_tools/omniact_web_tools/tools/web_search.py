@@ -82,10 +82,19 @@ class WebSearch(WebTool):
     facts, how-to steps and anything not covered by a more specific tool."""
 
     name = "web_search"
+    informational = True
     Params = Params
     Result = Result
     Settings = Settings
     service = "searxng"
+    examples = (
+        'search the web for <cheap flights to Rome>',
+        'google <how to fix a leaking tap>',
+        'look up <the best way to clean a cast iron pan> online',
+        'search for <vegetarian lasagna recipes>',
+        'find out online <how tall the Eiffel Tower is>',
+        'search the internet for <the opening hours of the museum>',
+    )
     sentences = (
         "(search|look up|google) [the web|online|the internet] for {query}",
         "(search|look up|google) {query} (online|on the web|on the internet)",

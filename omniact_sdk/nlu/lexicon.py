@@ -1,0 +1,69 @@
+"""Generic English the parser needs and no deployment should have to spell out:
+fillers, determiners, household synonyms, the usual words for common enum
+values, day words. Deployment names come from the world, never from here."""
+
+from __future__ import annotations
+
+FILLERS = frozenset("""uh um erm er hmm ok okay hey hi hello yo please pls plz thanks thank thx cheers kindly
+just quickly real quick maybe perhaps actually basically oh well so alright right sir robot buddy mate dear""".split())
+
+DETERMINERS = frozenset("the a an my our your his her their this that these those some any its".split())
+
+PRONOUNS_OBJECT = frozenset("it them those these both one ones".split())
+
+#: Household words -> a word the world or the embedding knows better. Generic, not deployment names.
+SYNONYMS: dict[str, str] = {
+    "couch": "sofa", "settee": "sofa", "lounge": "living room", "sitting room": "living room",
+    "family room": "living room", "den": "living room", "front door": "entrance", "entryway": "entrance",
+    "entry": "entrance", "foyer": "entrance", "hallway": "entrance", "hall": "entrance", "doorway": "entrance",
+    "mug": "cup", "telly remote": "remote", "tv remote": "remote", "clicker": "remote", "telly": "tv",
+    "ac": "air conditioner", "a/c": "air conditioner", "a c": "air conditioner", "aircon": "air conditioner",
+    "air con": "air conditioner", "air conditioning": "air conditioner", "aircondition": "air conditioner",
+    "pill box": "pillbox", "pills": "pillbox", "medicine box": "pillbox", "medication box": "pillbox",
+    "pill case": "pillbox", "pill organizer": "pillbox", "water bottle": "bottle", "novel": "book",
+    "boiler": "water heater", "hot water": "water heater", "desk lamp": "reading desk light",
+    "reading lamp": "reading desk light", "desk light": "reading desk light", "reading light": "reading desk light",
+    "lamp": "light", "lights": "light", "lamps": "light", "speaker": "audio player", "stereo": "audio player",
+    "music player": "audio player", "counter": "kitchen counter", "countertop": "kitchen counter",
+    "work station": "manipulation station", "workstation": "manipulation station", "arm station": "manipulation station",
+    "robot arm station": "manipulation station", "corner": "corner area", "bin": "basket",
+    "brolly": "umbrella", "desk": "table", "parasol": "umbrella", "house mode": "home mode", "hot water heater": "water heater",
+}
+
+#: Words and phrases that name common enum values of device skills.
+ENUM_WORDS: dict[str, tuple[str, ...]] = {
+    "on": ("turn on", "switch on", "power on", "put on", "start", "on", "turn it on", "light up", "activate"),
+    "off": ("turn off", "switch off", "power off", "shut off", "shut down", "kill", "off", "cut", "deactivate",
+            "shut"),
+    "toggle": ("toggle", "flip"),
+    "brighten": ("brighten", "brighter", "turn up", "raise", "increase", "more light", "lighter", "bump up",
+                 "crank up", "up"),
+    "dim": ("dim", "dimmer", "darker", "turn down", "lower", "decrease", "reduce", "less bright", "tone down",
+            "down"),
+    "cool": ("cool", "cooling", "cooler", "chill", "colder", "cold air"),
+    "heat": ("heat", "heating", "heater", "warm", "warmer", "warm up", "hotter"),
+    "auto": ("auto", "automatic", "automatically"),
+    "dry": ("dry", "dehumidify", "dehumidifier", "dehumidifying", "humid", "dry mode"),
+    "fan_only": ("fan only", "just the fan", "only the fan", "fan mode", "only fan", "just fan", "run the fan",
+                 "just run the fan"),
+    "play": ("play", "put on", "start playing", "stream", "listen"),
+    "pause": ("pause", "hold"),
+    "resume": ("resume", "continue", "unpause", "carry on", "keep playing"),
+    "stop": ("stop", "end", "silence", "quiet", "kill", "turn off", "switch off", "shut off", "enough"),
+    "set_volume": ("volume", "louder", "quieter", "softer"),
+    "list": ("list", "read", "show", "what's on", "what is on", "what do i need", "check", "tell"),
+    "add": ("add", "put", "write", "include", "need", "buy", "get more", "out of", "ran out", "run out"),
+    "remove": ("remove", "delete", "take off", "cross off", "strike", "drop", "no longer need", "don't need",
+               "scratch", "off", "from"),
+    "low": ("low", "lowest", "gentle", "slow", "quiet", "minimum"),
+    "medium": ("medium", "mid", "middle", "moderate", "normal"),
+    "high": ("high", "max", "maximum", "strong", "fast", "highest"),
+    "set": ("set", "change", "adjust", "make"),
+}
+
+DAY_WORDS = ("today", "tomorrow", "tonight", "this morning", "this afternoon", "this evening", "now")
+
+#: Prepositions that mark the role of a place or container mention.
+SOURCE_PREPS = ("from", "off", "out of", "off of", "away from", "sitting on", "on top of")
+TARGET_PREPS = ("into", "onto", "in to", "on to", "in", "on", "to", "inside", "over to", "toward", "towards",
+                "back to", "back in", "back on", "back into", "onto the top of", "on top of")

@@ -1,0 +1,880 @@
+"""Understanding a clause by meaning when no template matches it.
+
+Three steps, each general rather than tied to sentences:
+
+1. **Which skill.** The clause is embedded (:mod:`omniact_sdk.nlu.encoder`) and
+   compared with exemplars every skill contributes: its ``examples`` (natural
+   requests, optionally with fixed values after ``|``, like templates), a plain
+   reading of its templates, and its description. The best skills above a
+   calibrated threshold are tried in order.
+2. **Which values.** Parameters are filled from the skill's schema, not from a
+   sentence: names from entity linking against the deployment's world (with the
+   role a preposition gives: from X is the source, into X the target), numbers
+   with their units (``%`` for percent fields, degrees for temperatures), enum
+   values from the usual words for them (``cooling`` -> ``cool``), free text
+   from the words no other slot explains, fixed values from the nearest
+   exemplar when the clause leaves them implicit (``I'm freezing`` -> heat).
+3. **Whether to act.** Every content word must be explained by the skill's
+   vocabulary, a name, a number or a free-text slot. A word left over ("turn on
+   the *garage* light") or a required value missing makes the clause a
+   question, never a guess.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
+
+from ...nlu.entities import EntityLinker, Mention, names_of, tokens
+from ...nlu.lexicon import DAY_WORDS, DETERMINERS, ENUM_WORDS, FILLERS, SOURCE_PREPS, TARGET_PREPS
+from ...nlu.quantities import Quantity, find_quantities
+from .fields import FieldSpec, resolve_vocabulary, skill_fields
+from .matcher import ClauseMatch, split_fixed
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ...skills import Skill, SkillRegistry
+
+log = logging.getLogger("omniact.planners.intent")
+
+#: Function words that never need explaining.
+STOPWORDS = frozenset("""i me my mine myself you your yours we us our it its they them their he she him her
+is are am be been being was were do does did done doing can could would will should shall may might must
+to of for in on at by with from into onto about as than then there here this that these those what which who
+whom whose when where how why if or and but so not no yes all any some every each both either one ones
+a an the s t m re ll ve d im i'm it's that's there's what's let's don't can't won't isn't aren't
+now right just also too as well again please kindly thanks thank really very bit little lot quite
+gonna wanna gotta like okay ok hey hi oh um uh er so well up down out off over back away
+go get make let know want need think guess mind time moment currently
+first firstly next lastly afterwards meanwhile anyway anyways exactly actually honestly literally basically
+already still yet ever even though sure sec second minute bit real quick quickly soon whenever gone
+look looks like seems seem feel feels would love like'd i'd you'd we'd could've kind sort""".split())
+
+#: Words that introduce a free-text value, by parameter name; a skill can say it with
+#: ``Field(json_schema_extra={"introduced_by": [...]})``.
+FREE_TEXT_MARKERS: dict[str, tuple[str, ...]] = {
+    "location": ("in", "for", "at", "around", "near"),
+    "timezone": ("in", "for", "at"),
+    "message": ("saying", "that", "say", "says", "with", "telling"),
+    "query": ("for", "about", "on", "up"),
+    "title": ("about", "on", "of", "for", "is", "are", "was"),
+    "content": ("that", "remember", "note", "mind", "forget", "on"),
+    "topic": ("to", "on"),
+    "track": ("track", "song"),
+}
+QUESTION_OPENERS = frozenset("is are was were does do did has have where what which how when who whats wheres "
+                             "hows".split())
+ELLIPSIS_WORDS = frozenset("too also well likewise same either".split())
+NEGATIONS = frozenset("no not without dont don't never".split())
+#: Enum values named by generic words; a specific value in the same clause wins.
+GENERIC_VALUES = frozenset({"set", "on", "play", "list"})
+MASK = "something"
+#: Free-text parameters that take any words; other short ones take only words the
+#: skill itself uses (its examples, templates, description): "music", "tech".
+OPEN_TEXT = frozenset({"query", "message", "content", "title", "location", "timezone", "track", "item", "name",
+                       "entity_id", "tracking_number", "url", "text", "note"})
+TIME_SLOTS = frozenset({"start", "end", "day", "date", "when"})
+
+
+@dataclass
+class Exemplar:
+    skill: str
+    text: str
+    fixed: dict[str, Any] = field(default_factory=dict)
+    weight: float = 1.0
+
+
+@dataclass
+class Candidate:
+    skill: "Skill"
+    score: float
+    exemplar: Exemplar
+
+
+@dataclass
+class ClauseParse:
+    """A clause understood as one skill, possibly with several instances (two objects)."""
+
+    skill: "Skill"
+    score: float
+    matches: list[ClauseMatch]
+    problem: str = ""
+
+
+def _template_readings(template: str) -> list[str]:
+    """``"(turn|switch) on [the] {device}"`` -> ["turn on device", "switch on the device"]."""
+    sentence, _ = split_fixed(template)
+    sentence = re.sub(r"\{(\w+)(?::(\w+))?\}", lambda m: (m.group(2) or m.group(1)).replace("_", " "), sentence)
+
+    def pick(text: str, last: bool, keep_optional: bool) -> str:
+        prev = None
+        while prev != text:
+            prev = text
+            text = re.sub(r"\[([^\[\]]*)\]", (lambda m: m.group(1)) if keep_optional else "", text)
+            text = re.sub(r"\(([^()]*)\)", lambda m: m.group(1).split("|")[-1 if last else 0], text)
+        return " ".join(text.split())
+
+    return list(dict.fromkeys([pick(sentence, False, False), pick(sentence, True, True)]))
+
+
+def _cache_dir() -> Path:
+    base = os.environ.get("OMNIACT_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "omniact")
+    return Path(base) / "embeddings"
+
+
+class MeaningIndex:
+    """Exemplar embeddings of every skill, built once per registry."""
+
+    def __init__(self, registry: "SkillRegistry", encoder: Any) -> None:
+        import numpy as np
+
+        self.registry = registry
+        self.encoder = encoder
+        self.exemplars: list[Exemplar] = []
+        self.cue_words: dict[str, set[str]] = {}
+        self.known_words: dict[str, set[str]] = {}
+        values: set[str] = set()
+        for skill in registry:
+            texts: list[Exemplar] = []
+            for raw in getattr(skill, "examples", ()) or ():
+                # <...> marks a free-text value in an example: part of its meaning, not of the skill's words.
+                sentence, fixed = split_fixed(raw)
+                values.update(w for v in re.findall(r"<([^>]*)>", sentence) for w in tokens(v))
+                texts.append(Exemplar(skill.name, re.sub(r"[<>]", "", sentence), fixed, 1.0))
+                if "<" in sentence:
+                    texts.append(Exemplar(skill.name, re.sub(r"<[^>]*>", MASK, sentence), fixed, 0.97))
+            for raw in skill.sentences:
+                sentence, fixed = split_fixed(raw)
+                for reading in _template_readings(raw):
+                    texts.append(Exemplar(skill.name, reading, fixed, 0.97))
+            if not texts:
+                continue  # a skill with neither examples nor templates is not for offline planning
+            desc = (skill.description or "").split(".")[0].strip()
+            if desc:
+                texts.append(Exemplar(skill.name, desc, {}, 0.9))
+            words: set[str] = set()
+            for raw in getattr(skill, "examples", ()) or ():
+                words.update(tokens(re.sub(r"<[^>]*>", " ", split_fixed(raw)[0])))
+            for ex in texts:
+                if ex.weight == 0.97 and MASK not in ex.text:  # template readings
+                    words.update(tokens(ex.text))
+            for raw in skill.sentences:
+                words.update(tokens(re.sub(r"[\[\]()|{}]", " ", split_fixed(raw)[0])))
+            self.cue_words[skill.name] = words
+            self.known_words[skill.name] = words | set(tokens(skill.description or ""))
+            self.exemplars.extend(texts)
+        self.all_cue = set().union(*self.cue_words.values()) if self.cue_words else set()
+        self.matrix = self._embed([e.text for e in self.exemplars]) if self.exemplars else np.zeros((0, 1))
+        self.weights = np.array([e.weight for e in self.exemplars], dtype=np.float32)
+
+    def _embed(self, texts: list[str]) -> "np.ndarray":
+        import numpy as np
+
+        key = hashlib.sha256(("\n".join([self.encoder.name] + texts)).encode("utf-8")).hexdigest()[:24]
+        path = _cache_dir() / f"{key}.npy"
+        try:
+            arr = np.load(path)
+            if arr.shape == (len(texts), self.encoder.dim):
+                return arr
+        except (OSError, ValueError):
+            pass
+        arr = self.encoder.encode(texts)
+        try:  # a read-only home only costs the next start its embedding time
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
+            np.save(tmp, arr)
+            os.replace(tmp, path)
+        except OSError:
+            pass
+        return arr
+
+    def masked(self, toks: Sequence[str], keep: set[int]) -> str:
+        """Words no skill uses (a topic, a name, a message) replaced by one placeholder,
+        so that "what is mqtt" reads like "what is <something>"."""
+        out: list[str] = []
+        for i, t in enumerate(toks):
+            unknown = i not in keep and t not in STOPWORDS and t not in self.all_cue and not _is_number_word(t)
+            if unknown:
+                if not out or out[-1] != MASK:
+                    out.append(MASK)
+            else:
+                out.append(t)
+        return " ".join(out)
+
+    def rank(self, text: str, *, top: int = 4, masked: str = "") -> list[Candidate]:
+        if not self.exemplars:
+            return []
+        vecs = self.encoder.encode([text, masked] if masked and masked != text else [text])
+        sims = self.matrix @ vecs.T
+        if sims.shape[1] > 1:  # the placeholder reading helps with unknown names, a little less sure
+            sims[:, 1] -= 0.06
+        sims = sims.max(axis=1) * self.weights
+        best: dict[str, tuple[float, int]] = {}
+        for i, s in enumerate(sims):
+            name = self.exemplars[i].skill
+            if name not in best or s > best[name][0]:
+                best[name] = (float(s), i)
+        ranked = sorted(best.items(), key=lambda kv: -kv[1][0])[:top]
+        return [Candidate(self.registry.get(n), s, self.exemplars[i]) for n, (s, i) in ranked]
+
+    def nearest(self, text: str, skill: str) -> list[tuple[float, Exemplar]]:
+        v = self.encoder.encode([text])[0]
+        out = [(float(self.matrix[i] @ v), e) for i, e in enumerate(self.exemplars) if e.skill == skill]
+        return sorted(out, key=lambda p: -p[0])
+
+
+def _phrase_at(toks: Sequence[str], phrase: Sequence[str], start: int = 0) -> int:
+    n = len(phrase)
+    for i in range(start, len(toks) - n + 1):
+        if list(toks[i:i + n]) == list(phrase):
+            return i
+    return -1
+
+
+def _role(toks: Sequence[str], start: int) -> str:
+    """'source', 'target' or '' from the preposition in front of a mention."""
+    j = start - 1
+    while j >= 0 and toks[j] in DETERMINERS:
+        j -= 1
+    for width in (3, 2, 1):
+        if j - width + 1 < 0:
+            continue
+        prep = " ".join(toks[j - width + 1:j + 1])
+        if prep in SOURCE_PREPS:
+            return "source"
+        if prep in TARGET_PREPS:
+            return "target"
+    return ""
+
+
+@dataclass
+class _Fill:
+    slots: dict[str, Any] = field(default_factory=dict)
+    said: dict[str, str] = field(default_factory=dict)
+    wild: list[str] = field(default_factory=list)
+    used: set[int] = field(default_factory=set)
+    instances: list[str] = field(default_factory=list)  # several objects: one call each
+    instance_slot: str = ""
+    problem: str = ""
+    unknown: str = ""
+    unclaimed: set[int] = field(default_factory=set)  # names no slot took: never explained by skill words
+
+
+class SemanticParser:
+    """Clause -> skill call by meaning; see the module docstring."""
+
+    def __init__(self, registry: "SkillRegistry", world: Mapping[str, Sequence[str]], encoder: Any, *,
+                 threshold: float = 0.42, sure: float = 0.7, slack_score: float = 0.55,
+                 index: Optional[MeaningIndex] = None) -> None:
+        self.registry = registry
+        self.world = {k: list(v) for k, v in world.items()}
+        self.encoder = encoder
+        self.threshold = threshold
+        self.sure = sure
+        self.slack_score = slack_score
+        self.index = index or MeaningIndex(registry, encoder)
+        self.linker = EntityLinker(self.world, keys=[k for k in self.world if k not in ("located", "options")])
+        self.fields = {s.name: skill_fields(s) for s in registry}
+        self.vocab = {name: {n: resolve_vocabulary(f.vocabulary, self.world) for n, f in fs.items()}
+                      for name, fs in self.fields.items()}
+        self.located = _pairs(self.world.get("located", []))
+        self.options = {k: [o.strip() for o in v.split(";") if o.strip()]
+                        for k, v in _pairs(self.world.get("options", [])).items()}
+
+    def plausible_wildcards(self, match: ClauseMatch) -> bool:
+        """A template's free-text value for a closed slot must be one the slot's
+        description names ("podcast", not "podcast at volume 35 and dim the lamp")."""
+        if match.skill is None:
+            return True
+        specs = self.fields.get(match.skill.name, {})
+        for slot in match.wildcards:
+            spec = specs.get(slot)
+            if spec is None or spec.name in OPEN_TEXT or spec.name in TIME_SLOTS:
+                continue
+            allowed = {" ".join(tokens(q)) for q in _quoted(spec.description)}
+            if allowed and " ".join(tokens(str(match.slots.get(slot, "")))) not in allowed:
+                return False
+        return True
+
+    # -- one clause ------------------------------------------------------------
+    def parse(self, text: str, *, previous: Optional[ClauseParse] = None,
+              last_objects: Sequence[str] = ()) -> Optional[ClauseParse]:
+        toks = self.linker.numbered([t for t in tokens(text) if t not in FILLERS])
+        if not any(t.isalnum() for t in toks):
+            return None
+        if previous is not None and "one" in toks:  # "and the entrance one?" -> "and the entrance light?"
+            head = _head_noun(previous)
+            if head:
+                toks = [head if t == "one" else t for t in toks]
+        mentions = self.linker.find(toks)
+        quantities = find_quantities(toks)
+        # An elliptic clause ("and the entrance light too", "then the cup onto the tray")
+        # has names and no words of any skill: it repeats the previous skill.
+        if previous is not None and mentions and self._elliptic(toks, mentions):
+            again = self._fill(Candidate(previous.skill, previous.score, Exemplar(previous.skill.name, "", {})),
+                               toks, mentions, quantities, last_objects, inherit=previous)
+            if not again.problem:
+                return again
+        question = bool(toks) and toks[0] in QUESTION_OPENERS
+        named = {i for m in mentions for i in range(m.start, m.end)}
+        cands = self.index.rank(" ".join(toks), masked=self.index.masked(toks, named))
+        first_problem: Optional[ClauseParse] = None
+        for cand in cands:
+            if cand.score < self.threshold:
+                break
+            if question and not _reads_only(cand.skill):
+                continue  # "is the light on?" asks; it does not switch anything
+            attempt = self._fill(cand, toks, mentions, quantities, last_objects, previous=previous)
+            if not attempt.problem:
+                return attempt
+            if first_problem is None:
+                first_problem = attempt
+        return first_problem
+
+    def _elliptic(self, toks: Sequence[str], mentions: Sequence[Mention]) -> bool:
+        inside = {i for m in mentions for i in range(m.start, m.end)}
+        rest = [t for i, t in enumerate(toks) if i not in inside]
+        return all(t in STOPWORDS or t in DETERMINERS or t in ELLIPSIS_WORDS or t in TARGET_PREPS
+                   or t in SOURCE_PREPS or _is_number_word(t) for t in rest)
+
+    def _fill(self, cand: Candidate, toks: list[str], mentions: list[Mention], quantities: list[Quantity],
+              last_objects: Sequence[str], inherit: Optional[ClauseParse] = None,
+              previous: Optional[ClauseParse] = None) -> ClauseParse:
+        skill = cand.skill
+        specs = self.fields[skill.name]
+        f = _Fill()
+        cue = self.index.cue_words.get(skill.name, set())
+        # Fixed values: from the nearest exemplars of this skill that fix a parameter the clause leaves open.
+        nearest = self.index.nearest(" ".join(toks), skill.name)
+        self._fill_enums(specs, toks, f, nearest, inherit)
+        self._fill_names(skill.name, specs, toks, mentions, f, last_objects, inherit, previous or inherit)
+        if f.problem:
+            return self._result(cand, f)
+        self._fill_options(specs, toks, quantities, f)
+        self._fill_numbers(skill.name, specs, toks, quantities, f)
+        self._apply_level_rule(skill, toks, quantities, f)
+        if inherit is not None and inherit.matches:
+            for slot, value in inherit.matches[-1].slots.items():
+                if slot not in f.slots and slot in specs:
+                    f.slots[slot] = value
+                    f.said[slot] = str(value)
+        self._fill_time(specs, toks, f)
+        self._fill_from_exemplar(specs, f, nearest, toks)
+        self._fill_free_text(skill.name, specs, toks, f, cue)
+        self._check_options(specs, f)
+        # Every content word must be explained.
+        in_quantity = {i for q in quantities for i in range(q.start, q.end)}
+        leftover = [i for i, t in enumerate(toks) if i not in f.used and (i in in_quantity or i in f.unclaimed or (
+            t not in STOPWORDS and t not in cue and t not in ELLIPSIS_WORDS and not _is_number_word(t)))]
+        leftover = self._forgivable(leftover, toks, mentions, quantities, cue, cand.score)
+        if leftover and not f.problem:
+            words = " ".join(toks[i] for i in leftover)
+            f.problem = f"unexplained: {words}"
+            f.unknown = _span_text(toks, leftover)
+        missing = [n for n, s in specs.items() if s.required and n not in f.slots]
+        if missing and not f.problem:
+            f.problem = f"missing: {missing[0]}"
+        # Evidence: a word of the skill's own, unless the meaning is unmistakable.
+        if not f.problem and cand.score < self.sure and not inherit:
+            own = cue_only(self.index, skill.name)
+            if not any(t in own for t in toks):
+                f.problem = "no evidence"
+        return self._result(cand, f)
+
+    def _forgivable(self, leftover: list[int], toks: list[str], mentions: list[Mention],
+                    quantities: list[Quantity], cue: set[str], score: float) -> list[int]:
+        """One stray word in a long, clearly understood clause ("... when you get a *sec*")
+        is chatter; a word in front of a name or of the skill's own noun ("the *garage*
+        light") is an unknown thing and is never forgiven, nor is a number."""
+        if len(leftover) != 1 or score < self.slack_score:
+            return leftover
+        i = leftover[0]
+        content = [t for t in toks if t not in STOPWORDS]
+        starts = {m.start for m in mentions} | {q.start for q in quantities}
+        nxt = i + 1
+        while nxt < len(toks) and toks[nxt] in DETERMINERS:
+            nxt += 1
+        modifies = nxt in starts or (nxt < len(toks) and toks[nxt] in cue and toks[nxt] not in STOPWORDS)
+        in_number = any(q.start <= i < q.end for q in quantities)
+        elsewhere = toks[i] in self.index.all_cue  # a word of another skill starts another request
+        named = any(m.start <= i < m.end for m in mentions)
+        if len(content) >= 4 and not modifies and not in_number and not elsewhere and not named and i > 0:
+            return []
+        return leftover
+
+    def _result(self, cand: Candidate, f: _Fill) -> ClauseParse:
+        skill = cand.skill
+        template = f"meaning:{cand.exemplar.text}"
+        base = ClauseMatch(text="", skill=skill, slots=dict(f.slots), slot_text=dict(f.said),
+                           wildcards=tuple(f.wild), template=template)
+        matches = [base]
+        if len(f.instances) > 1 and f.instance_slot:
+            matches = []
+            for name in f.instances:
+                slots = {**f.slots, f.instance_slot: name}
+                said = {**f.said, f.instance_slot: name}
+                matches.append(ClauseMatch(text="", skill=skill, slots=slots, slot_text=said,
+                                           wildcards=tuple(f.wild), template=template))
+        problem = f.problem
+        if problem.startswith("unexplained") and f.unknown:
+            problem = f"unknown:{f.unknown}"
+        return ClauseParse(skill=skill, score=cand.score, matches=matches, problem=problem)
+
+    # -- enums -------------------------------------------------------------------
+    def _fill_enums(self, specs: Mapping[str, FieldSpec], toks: list[str], f: _Fill,
+                    nearest: list[tuple[float, Exemplar]], inherit: Optional[ClauseParse]) -> None:
+        for name, spec in sorted(specs.items(), key=lambda kv: not kv[1].required):
+            if spec.kind != "enum":
+                continue
+            options = list(spec.enum)
+            best: Optional[tuple[int, int, int, Any, int]] = None  # (generic, -length, start, value, end)
+            for value in options:
+                words = {str(value), str(value).replace("_", " ")} | set(ENUM_WORDS.get(str(value), ()))
+                for w in words:
+                    phrase = tokens(w)
+                    pos = _phrase_at(toks, phrase)
+                    while pos >= 0 and (any(i in f.used for i in range(pos, pos + len(phrase)))
+                                        or (pos > 0 and toks[pos - 1] in NEGATIONS)):
+                        if pos > 0 and toks[pos - 1] in NEGATIONS:  # "no cooling" names what not to do
+                            f.used.update(range(pos - 1, pos + len(phrase)))
+                        pos = _phrase_at(toks, phrase, pos + 1)
+                    if pos >= 0:
+                        # A specific word ("cooling") beats a generic one ("set", "on").
+                        key = (int(str(value) in GENERIC_VALUES), -len(phrase), pos, value, pos + len(phrase))
+                        if best is None or key[:3] < best[:3]:
+                            best = key
+            if best is not None:
+                f.slots[name] = best[3]
+                f.said[name] = " ".join(toks[best[2]:best[4]])
+                f.used.update(range(best[2], best[4]))
+
+    def _device_by_option(self, toks: list[str], quantities: list[Quantity], f: _Fill) -> str:
+        """The one select device whose options the clause names ("sleep mode" -> home mode)."""
+        devices = {e.canonical.lower() for e in self.linker.entries("select_devices") or self.linker.entries("devices")}
+        hits = []
+        for device in devices:
+            options = self.options.get(device) or []
+            named = any(_phrase_at(toks, tokens(o)) >= 0 and not o[:1].isdigit() for o in options)
+            if named:
+                hits.append(device)
+        return hits[0] if len(hits) == 1 else ""
+
+    def _apply_level_rule(self, skill: "Skill", toks: list[str], quantities: list[Quantity], f: _Fill) -> None:
+        """``with_level`` in an enum field's schema: a value said with to/at is a level."""
+        props = _properties(skill)
+        for name, prop in props.items():
+            rule = prop.get("with_level")
+            if not isinstance(rule, dict) or f.slots.get(name) not in rule:
+                continue
+            for q in quantities:
+                before = toks[q.start - 1] if q.start > 0 else ""
+                if before in ("to", "at", "on") or (q.start > 1 and toks[q.start - 2] in ("to", "at")):
+                    f.slots[name] = rule[f.slots[name]]
+                    break
+
+    def _check_options(self, specs: Mapping[str, FieldSpec], f: _Fill) -> None:
+        device = str(f.slots.get("device", "")).lower()
+        options = self.options.get(device)
+        for slot in ("option_text", "option", "mode"):
+            if options and slot in f.wild and not f.problem:
+                value = str(f.slots[slot])
+                words = [w for w in tokens(value) if w not in ("mode", "setting", "option")]
+                label = next((o for o in options if tokens(o) == words), None)
+                if label is None:
+                    f.problem = f"option:{value}:{device}"
+                else:
+                    f.slots[slot] = f.said[slot] = label
+                    f.wild.remove(slot)
+
+    def _fill_options(self, specs: Mapping[str, FieldSpec], toks: list[str], quantities: list[Quantity],
+                      f: _Fill) -> None:
+        """A select device's option ("sleep", "55°C") from its published option list."""
+        slot = next((n for n in ("option_text", "option", "mode") if n in specs and n not in f.slots), None)
+        if slot is None:
+            return
+        device = str(f.slots.get("device", "")).lower()
+        if not device and "device" in specs:
+            device = self._device_by_option(toks, quantities, f)
+            if device:
+                f.slots["device"] = f.said["device"] = device
+        options = self.options.get(device)
+        if not options:
+            return
+        for q in quantities:
+            if any(i in f.used for i in range(q.start, q.end)):
+                continue
+            text = f"{q.integer if q.integer is not None else q.value:g}" if isinstance(q.value, float) else str(q.value)
+            unit = "°C" if any("°" in o for o in options) else ""
+            label = next((o for o in options if o.lower() == (text + unit).lower()), None)
+            f.used.update(range(q.start, q.end))
+            if label is None:
+                f.problem = f"option:{text + unit}:{device}"
+                return
+            f.slots[slot], f.said[slot] = label, label
+            return
+        named = []
+        for o in options:  # the option said last is the one asked for ("set the home to away")
+            pos = _phrase_at(toks, tokens(o))
+            if pos >= 0 and not any(i in f.used for i in range(pos, pos + len(tokens(o)))):
+                named.append((pos, o))
+        if named:
+            pos, o = max(named)
+            f.slots[slot], f.said[slot] = o, o
+            f.used.update(range(pos, pos + len(tokens(o))))
+
+    # -- numbers -------------------------------------------------------------------
+    def _fill_numbers(self, skill: str, specs: Mapping[str, FieldSpec], toks: list[str],
+                      quantities: list[Quantity], f: _Fill) -> None:
+        numeric = [s for s in specs.values() if s.kind in ("integer", "number")]
+        for q in quantities:
+            if any(i in f.used for i in range(q.start, q.end)):
+                continue
+            target = self._numeric_slot(numeric, toks, q, f)
+            if target is None:
+                continue
+            f.slots[target.name] = q.value if target.kind == "number" else (q.integer if q.integer is not None
+                                                                             else q.value)
+            f.said[target.name] = " ".join(toks[q.start:q.end])
+            f.used.update(range(q.start, q.end))
+
+    def _numeric_slot(self, numeric: list[FieldSpec], toks: list[str], q: Quantity, f: _Fill) -> Optional[FieldSpec]:
+        free = [s for s in numeric if s.name not in f.slots]
+        if not free:
+            return None
+        near = {toks[i] for i in range(max(0, q.start - 3), min(len(toks), q.end + 2))}
+        for s in free:  # "volume 30", "brightness to 40"
+            if s.name.split("_")[0] in near:
+                return s
+        # A position or id ("option 3") is never a bare number's first reading.
+        free = [s for s in free if not s.name.endswith("_id")]
+        if not free:
+            return None
+        if q.unit == "°C":
+            temp = [s for s in free if "temperat" in s.name or "°" in s.description]
+            return temp[0] if temp else None
+        if q.unit == "%":
+            pct = [s for s in free if "percent" in s.description.lower() or s.maximum == 100]
+            return pct[0] if pct else None
+        fitting = [s for s in free if (s.minimum is None or q.value >= s.minimum - 1000)]
+        if len(free) == 1:
+            return free[0]
+        temp = [s for s in fitting if "temperat" in s.name]
+        if temp and (temp[0].maximum is None or q.value <= temp[0].maximum + 30):
+            return temp[0]
+        return fitting[0] if fitting else None
+
+    # -- names -----------------------------------------------------------------------
+    def _fill_names(self, skill: str, specs: Mapping[str, FieldSpec], toks: list[str], mentions: list[Mention],
+                    f: _Fill, last_objects: Sequence[str], inherit: Optional[ClauseParse],
+                    previous: Optional[ClauseParse] = None) -> None:
+        named = [s for s in specs.values() if s.kind == "text" and s.vocabulary]
+        if not named:
+            self._unclaimed(skill, toks, mentions, f)
+            return
+        has_item = any(s.name in ("item_name", "item", "object", "object_name") for s in named)
+        pending = list(mentions)
+        for spec in sorted(named, key=lambda s: _slot_order(s.name)):
+            vocab = self.vocab[skill][spec.name]
+            role = _slot_role(spec.name, has_item)
+            chosen: list[tuple[Optional[Mention], str]] = []
+            # Unroled slots ("what to look at") take the most specific kind first: objects before furniture.
+            ordered = pending if role else sorted(pending, key=lambda m: min(
+                (vocab.index(e.key) for e in m.entries if e.key in vocab), default=99))
+            for m in ordered:
+                entries = [e for e in m.entries if e.key in vocab]
+                if spec.name == "target_location" and not entries:
+                    place = self._place_of(m)
+                    if place:
+                        chosen.append((m, place))
+                        break
+                    continue
+                if not entries:
+                    continue
+                r = _role(toks, m.start)
+                if role == "source" and r != "source":
+                    continue
+                if role == "target" and r != "target":
+                    continue
+                if role == "many" and r in ("source", "target") and "objects" not in {e.key for e in entries}:
+                    continue
+                kinds = {e.canonical for e in entries}
+                if m.plural and len(kinds) > 1:
+                    chosen.extend((m, e.canonical) for e in entries)
+                elif len(kinds) > 1 and not any(e.canonical.lower() == m.text for e in entries):
+                    # "the bowl" with two bowls: ask which, never pick one.
+                    f.problem = f"ambiguous:{m.text}:{', '.join(sorted(kinds))}"
+                    return
+                else:
+                    chosen.append((m, _prefer(entries, vocab)))
+                if role != "many":
+                    break
+            if not chosen and _has_pronoun(toks):
+                if role == "many" and last_objects:
+                    chosen = [(None, o) for o in last_objects]
+                elif previous is not None and previous.matches and spec.name in previous.matches[-1].slots and \
+                        previous.skill.name == skill:
+                    chosen = [(None, str(previous.matches[-1].slots[spec.name]))]
+            if not chosen:
+                if _has_pronoun(toks) and previous is None and not last_objects and spec.name in (
+                        "device", "item_name", "target", "target_location", "item", "object"):
+                    f.problem = "missing: " + spec.name  # "turn it on": it is nothing said yet
+                    return
+                continue
+            values = list(dict.fromkeys(v for _, v in chosen))
+            for m, _ in chosen:
+                if m is not None:
+                    f.used.update(range(m.start, m.end))
+                    if m in pending:
+                        pending.remove(m)
+            f.slots[spec.name] = values[0]
+            f.said[spec.name] = values[0]
+            if len(values) > 1:
+                f.instances, f.instance_slot = values, spec.name
+        self._unclaimed(skill, toks, pending, f)
+
+    def _unclaimed(self, skill: str, toks: list[str], pending: Sequence[Mention], f: _Fill) -> None:
+        """A device the skill itself controls may be named ("turn the speaker down");
+        any other name no slot took is left unexplained (it belongs to another call)."""
+        cue = self.index.cue_words.get(skill, set())
+        kinds = {k for v in self.vocab.get(skill, {}).values() for k in v}
+        for m in pending:
+            if any(e.key.endswith("devices") for e in m.entries) and all(t in cue for t in toks[m.start:m.end]):
+                f.used.update(range(m.start, m.end))
+            elif m.keys & kinds & {"places", "furniture"} and _locative(toks, m.start):
+                f.used.update(range(m.start, m.end))  # "is the umbrella *by the front door*": where to look
+            else:
+                f.unclaimed.update(range(m.start, m.end))
+
+    def _place_of(self, m: Mention) -> str:
+        for e in m.entries:
+            if e.key == "places":
+                return e.canonical
+        for e in m.entries:
+            place = self.located.get(e.canonical)
+            if place:
+                return place
+        return ""
+
+    # -- free text -------------------------------------------------------------------
+    def _fill_time(self, specs: Mapping[str, FieldSpec], toks: list[str], f: _Fill) -> None:
+        """Day words and ISO dates belong to time-like slots, and only they do."""
+        for spec in specs.values():
+            if spec.name not in TIME_SLOTS or spec.name in f.slots or spec.kind != "text":
+                continue
+            for w in DAY_WORDS:
+                pos = _phrase_at(toks, tokens(w))
+                if pos >= 0 and not any(i in f.used for i in range(pos, pos + len(tokens(w)))):
+                    f.slots[spec.name] = w if w not in ("tonight", "now") else "today"
+                    f.used.update(range(pos, pos + len(tokens(w))))
+                    break
+            date = next((i for i, t in enumerate(toks) if re.fullmatch(r"\d{4}", t) and i not in f.used), None)
+            if spec.name not in f.slots and date is not None:
+                m = re.fullmatch(r"\d{4}-\d{1,2}-\d{1,2}", "-".join(toks[date:date + 3]))
+                if m:
+                    f.slots[spec.name] = m.group(0)
+                    f.used.update(range(date, date + 3))
+
+    def _fill_free_text(self, skill: str, specs: Mapping[str, FieldSpec], toks: list[str], f: _Fill,
+                        cue: set[str]) -> None:
+        free = [s for s in specs.values() if s.kind == "text" and not s.vocabulary and s.name not in f.slots
+                and s.name not in TIME_SLOTS]
+        if not free:
+            return
+        free = [s for s in free if s.name not in f.slots]
+        if not free:
+            return
+        # Words no other slot explains, in order: the value of the free-text slot(s).
+        content = [i for i, t in enumerate(toks) if i not in f.used and t not in FILLERS]
+        # Trim the skill's own words and function words from both ends.
+        def trim(idx: list[int]) -> list[int]:
+            while idx and (toks[idx[0]] in STOPWORDS or toks[idx[0]] in cue):
+                idx = idx[1:]
+            while idx and (toks[idx[-1]] in STOPWORDS or toks[idx[-1]] in cue):
+                idx = idx[:-1]
+            return idx
+
+        known = self.index.known_words.get(skill, set())
+        for spec in sorted(free, key=lambda s: (s.name not in OPEN_TEXT, 0 if s.name in FREE_TEXT_MARKERS else 1)):
+            span: list[int] = []
+            if spec.name not in OPEN_TEXT:
+                # A closed slot takes only a value its description names ("white noise", "tech").
+                for value in sorted(_quoted(spec.description), key=len, reverse=True):
+                    pos = _phrase_at(toks, tokens(value))
+                    width = len(tokens(value))
+                    if pos >= 0 and all(i in content for i in range(pos, pos + width)):
+                        span = list(range(pos, pos + width))
+                        break
+            else:
+                markers = FREE_TEXT_MARKERS.get(spec.name, ())
+                opens = [x for x in free if x.name in OPEN_TEXT and x.name not in f.slots]
+                if markers and (len(opens) > 1 or not spec.required or any(toks[i] in markers for i in content)):
+                    for i in content:
+                        if toks[i] in markers:
+                            run = []
+                            for j in (j for j in content if j > i):
+                                if run and j != run[-1] + 1:
+                                    break
+                                run.append(j)
+                            span = trim(run)
+                            if span and spec.name in ("location", "timezone"):
+                                span = [j for j in span if toks[j] not in DAY_WORDS and toks[j] not in STOPWORDS]
+                            if span:
+                                break
+                else:
+                    span = trim(content)
+            if span and spec.name in OPEN_TEXT and not self._introduced(skill, spec.name, toks, span[0]):
+                span = []  # "grab the watering can" is not a checklist name: nothing of the skill leads to it
+            if span:
+                lo, hi = span[0], span[-1]
+                words = toks[lo:hi + 1]
+                f.slots[spec.name] = " ".join(words)
+                f.said[spec.name] = " ".join(words)
+                f.wild.append(spec.name)
+                f.used.update(range(lo, hi + 1))
+                content = [i for i in content if i < lo or i > hi]
+
+    def _introduced(self, skill: str, name: str, toks: list[str], start: int) -> bool:
+        own = cue_only(self.index, skill) | set(FREE_TEXT_MARKERS.get(name, ()))
+        return any(t in own for t in toks[:start])
+
+    def _fill_from_exemplar(self, specs: Mapping[str, FieldSpec], f: _Fill,
+                            nearest: list[tuple[float, Exemplar]], toks: list[str]) -> None:
+        days = [w for w in DAY_WORDS if _phrase_at(toks, tokens(w)) >= 0]
+        numbered = bool(find_quantities(toks))
+        # Prefer exemplars shaped like the clause (with a number or without).
+        ordered = sorted(nearest[:6], key=lambda p: (bool(find_quantities(tokens(p[1].text))) != numbered, -p[0]))
+        for _, ex in ordered[:3]:
+            for name, value in ex.fixed.items():
+                if name in f.slots or name not in specs:
+                    continue
+                if isinstance(value, str) and days:  # "rain today" said of tomorrow is "rain tomorrow"
+                    for d in ("today", "tomorrow"):
+                        if d in value.split() and days[0] in ("today", "tomorrow") and days[0] != d:
+                            value = value.replace(d, days[0])
+                f.slots[name] = value
+                f.said[name] = str(value)
+            if ex.fixed:
+                break
+
+
+_CUE_ONLY: dict[tuple[int, str], set[str]] = {}
+
+
+def cue_only(index: MeaningIndex, skill: str) -> set[str]:
+    """The skill's own content words: its cue words minus function words and
+    the slot placeholders of template readings."""
+    key = (id(index), skill)
+    words = _CUE_ONLY.get(key)
+    if words is None:
+        placeholders = {w for s in index.registry if s.name == skill for n in s.Params.model_fields
+                        for w in n.split("_")}
+        words = {w for w in index.cue_words.get(skill, set()) if w not in STOPWORDS and w not in DETERMINERS
+                 and w not in placeholders and not _is_number_word(w)}
+        _CUE_ONLY[key] = words
+    return words
+
+
+def parse_has_verb(toks: Sequence[str], index: MeaningIndex, skill: str) -> bool:
+    """Whether a clause has words of its own beyond names (then it is not an ellipsis)."""
+    cue = index.cue_words.get(skill, set())
+    return any(t in cue and t not in STOPWORDS and t not in DETERMINERS for t in toks[:2])
+
+
+_PROPS: dict[str, dict[str, Any]] = {}
+
+
+def _properties(skill: "Skill") -> dict[str, Any]:
+    props = _PROPS.get(skill.name)
+    if props is None:
+        props = dict(skill.Params.model_json_schema().get("properties") or {})
+        _PROPS[skill.name] = props
+    return props
+
+
+def _reads_only(skill: "Skill") -> bool:
+    from .report import is_informational
+
+    return is_informational(skill)
+
+
+def _head_noun(previous: "ClauseParse") -> str:
+    for m in previous.matches:
+        for slot in ("device", "entity_id", "item_name", "target", "target_location"):
+            value = str(m.slots.get(slot) or "")
+            if value:
+                return value.split()[-1]
+    return ""
+
+
+_LOCATIVE = frozenset("on in at by near under behind beside inside next around of".split())
+
+
+def _locative(toks: Sequence[str], start: int) -> bool:
+    j = start - 1
+    while j >= 0 and toks[j] in DETERMINERS:
+        j -= 1
+    return j >= 0 and toks[j] in _LOCATIVE
+
+
+def _quoted(text: str) -> list[str]:
+    # Quoted examples start after a space or bracket, so "option's" is no quote.
+    return [q.strip() for q in re.findall(r"(?:(?<=\s)|(?<=\())'([^']{1,40})'", text or "") if q.strip()]
+
+
+def _pairs(entries: Sequence[str]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for e in entries:
+        if "=" in e:
+            k, v = e.split("=", 1)
+            out[k.strip().lower()] = v.strip()
+    return out
+
+
+def _slot_order(name: str) -> int:
+    return {"item_name": 0, "item": 0, "object": 0, "object_name": 0, "source": 1, "target": 2}.get(name, 3)
+
+
+def _slot_role(name: str, has_item: bool) -> str:
+    if name == "source":
+        return "source"
+    if name == "target" and has_item:
+        return "target"
+    if name in ("item_name", "item", "object", "object_name"):
+        return "many"
+    return ""
+
+
+def _prefer(entries: Sequence[Any], vocabulary: Sequence[str]) -> str:
+    for key in vocabulary:
+        for e in entries:
+            if e.key == key:
+                return str(e.canonical)
+    return str(entries[0].canonical)
+
+
+def _has_pronoun(toks: Sequence[str]) -> bool:
+    return any(t in ("it", "them", "those", "these", "both") for t in toks)
+
+
+_NUMBER_WORDS = frozenset("""zero one two three four five six seven eight nine ten eleven twelve thirteen fourteen
+fifteen sixteen seventeen eighteen nineteen twenty thirty forty fifty sixty seventy eighty ninety hundred
+percent degrees degree celsius % °""".split())
+
+
+def _is_number_word(t: str) -> bool:
+    return t in _NUMBER_WORDS or bool(re.fullmatch(r"\d+(?:[.,]\d+)?", t))
+
+
+def _span_text(toks: Sequence[str], idx: Sequence[int]) -> str:
+    lo, hi = idx[0], idx[-1]
+    # Show the unknown word with the noun it modifies ("garage light").
+    while hi + 1 < len(toks) and toks[hi + 1] not in STOPWORDS and hi + 1 - lo < 3:
+        hi += 1
+    return " ".join(toks[lo:hi + 1])

@@ -1,0 +1,264 @@
+"""Request-level understanding around the clause parsers: order words
+("before you X, Y"), clauses that only the meaning parser covers, pronouns
+across clauses, statements that are context rather than requests, a look that
+needs the base to drive there first, and the question to ask when a clause
+cannot be turned into a call."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence, Union
+
+from ...actions import ActionType
+from ...nlu.entities import tokens
+from .clauses import Atom, join_atoms
+from .matcher import ClauseMatch, IntentMatcher, Unmatched
+from .semantic import ClauseParse, SemanticParser
+
+if TYPE_CHECKING:
+    from ...skills import Skill
+
+_BEFORE = re.compile(r"^\s*before (?:you |we |i )?(?P<x>[^,]+?),\s*(?P<y>.+)$", re.I | re.S)
+_AFTER = re.compile(r"^\s*(?:after|once|when) (?:you(?:'ve| have)? |we(?:'ve)? |it's |you're )?(?:done |finished )?"
+                    r"(?P<x>[^,]+?),\s*(?:then\s+)?(?P<y>.+)$", re.I | re.S)
+_Y_AFTER_X = re.compile(r"^(?P<y>.+?),?\s+(?:but )?(?:only )?after (?!that\b|this\b|which\b|it\b)(?:you |that you )?"
+                        r"(?P<x>[^,]+)$", re.I | re.S)
+_Y_BEFORE_X = re.compile(r"^(?P<y>.+?),?\s+but (?:first|before that)\s*,?\s*(?P<x>.+)$", re.I | re.S)
+#: A statement about the situation, not a request ("I'm expecting a delivery").
+_STATEMENT = re.compile(r"^(?!i want|i need|i'd like|i would like|we need|we want)"
+                        r"(?:i'm|i am|we're|we are|i've|we've|i have|we have|i just|i \w+ed\b|my \w+(?:'s| is| are)|"
+                        r"the \w+(?:'s| is| are)|it's|it is|that's|there's|she's|he's|they're|i think|i guess|"
+                        r"looks like|seems)\b")
+
+
+def reorder(request: str) -> str:
+    """Clauses in the order to do them: "before you X, Y" -> "Y, then X"."""
+    request = re.sub(r"(?<=\w):\s+", ", ", request)  # "off to bed: light off, sleep mode" lists clauses
+    pieces = re.split(r"(?<=[.!?])\s+", request.strip())
+    out = []
+    for piece in pieces:
+        m = _BEFORE.match(piece)
+        if m:
+            out.append(f"{m.group('y').rstrip('.!? ')}, then {m.group('x')}.")
+            continue
+        m = _AFTER.match(piece)
+        if m and len(m.group("x").split()) >= 2:
+            out.append(f"{m.group('x')}, then {m.group('y')}")
+            continue
+        m = _Y_AFTER_X.match(piece)
+        if m and len(m.group("x").split()) >= 2:
+            out.append(f"{m.group('x')}, then {m.group('y')}")
+            continue
+        m = _Y_BEFORE_X.match(piece)
+        if m:
+            out.append(f"{m.group('x')}, then {m.group('y')}")
+            continue
+        out.append(piece)
+    return " ".join(out)
+
+
+@dataclass
+class Understood:
+    """A clause turned into matches (one per instance), or a question about it."""
+
+    text: str
+    matches: list[ClauseMatch] = field(default_factory=list)
+    question: str = ""
+    report: bool = False
+    context_only: bool = False
+
+
+def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapping[int, list[Atom]],
+               matcher: IntentMatcher, semantic: Optional[SemanticParser]) -> list[Understood]:
+    """Template matches pass through; runs of unmatched atoms go to the meaning parser."""
+    out: list[Understood] = []
+    previous: Optional[ClauseParse] = None
+    last_objects: list[str] = []
+    i = 0
+    while i < len(segments):
+        seg = segments[i]
+        if isinstance(seg, ClauseMatch) and seg.wildcards and not seg.is_report and semantic is not None:
+            # A template wildcard swallows whatever follows ("play {audio_type}" takes "podcast at 35 and
+            # dim the lamp"); the schema-aware parse decides instead when it understands the clause.
+            alt = semantic.parse(seg.text, previous=previous, last_objects=last_objects)
+            if alt is not None and not alt.problem:
+                for m in alt.matches:
+                    m.text = seg.text
+                out.append(Understood(seg.text, matches=alt.matches))
+                last_objects = _objects_of(alt.matches) or last_objects
+                previous = alt
+                i += 1
+                continue
+            if not semantic.plausible_wildcards(seg):
+                out.append(_question(seg.text, alt, matcher, semantic))
+                i += 1
+                continue
+        if isinstance(seg, ClauseMatch):
+            if seg.is_report:
+                out.append(Understood(seg.text, report=True))
+            else:
+                out.append(Understood(seg.text, matches=[seg]))
+                last_objects = _objects_of([seg]) or last_objects
+                previous = ClauseParse(skill=seg.skill, score=1.0, matches=[seg])  # type: ignore[arg-type]
+            i += 1
+            continue
+        run: list[Atom] = []
+        while i < len(segments) and isinstance(segments[i], Unmatched):
+            run.extend(atoms_of.get(i, [Atom(segments[i].text)]))
+            i += 1
+        # Atoms of function words only ("go", "thank you", "so um") carry no request of their own,
+        # unless the run is nothing else.
+        if any(_has_content(a.text) for a in run):
+            run = [a for a in run if _has_content(a.text)] if all(
+                _has_content(a.text) or not _joins(a.text) for a in run) else run
+        if not run:
+            continue
+        if semantic is None:
+            out.extend(Understood(a.text, question=matcher.question_for(a.text)) for a in run)
+            continue
+        out.extend(_parse_run(run, matcher, semantic, previous, last_objects))
+        for u in reversed(out):
+            if u.matches:
+                last_objects = _objects_of(u.matches) or last_objects
+                previous = ClauseParse(skill=u.matches[0].skill, score=1.0, matches=u.matches)  # type: ignore[arg-type]
+                break
+    # Statements that set the scene ("I'm expecting a delivery") are context, when
+    # something else in the request is a request.
+    acted = any(u.matches for u in out)
+    for u in out:
+        if u.question and acted and _STATEMENT.match(u.text.strip().lower()):
+            u.question, u.context_only = "", True
+    return out
+
+
+def _has_content(text: str) -> bool:
+    from ...nlu.lexicon import FILLERS
+    from .semantic import STOPWORDS
+
+    return any(t not in STOPWORDS and t not in FILLERS for t in tokens(text))
+
+
+def _joins(text: str) -> bool:
+    """A lone motion verb ("go", "come") belongs to the clause after it."""
+    return tokens(text) in (["go"], ["come"], ["go", "and"])
+
+
+def _parse_run(run: Sequence[Atom], matcher: IntentMatcher, semantic: SemanticParser,
+               previous: Optional[ClauseParse], last_objects: list[str]) -> list[Understood]:
+    """Group the atoms of a run into clauses: fewest problems, then fewest clauses,
+    and free text may not reach across a connector. Pronouns and ellipses
+    refer to the clause before, so parsing runs left to right over the best
+    grouping found so far (a dynamic programme over atom positions)."""
+    n = len(run)
+    INF = float("inf")
+    best: list[tuple[float, list[Understood], Optional[ClauseParse], list[str]]] = [
+        (INF, [], None, [])] * (n + 1)
+    best[0] = (0.0, [], previous, list(last_objects))
+    for i in range(n):
+        cost0, done, prev, objs = best[i]
+        if cost0 == INF:
+            continue
+        for width in range(1, min(4, n - i) + 1):
+            text = join_atoms(list(run[i:i + width]))
+            parse = semantic.parse(text, previous=prev, last_objects=objs)
+            if parse is not None and not parse.problem:
+                spans_text = any(m.wildcards for m in parse.matches)
+                cost = 1.0 + (1.5 if spans_text else 0.1) * (width - 1)
+                for m in parse.matches:
+                    m.text = text
+                step = Understood(text, matches=parse.matches)
+                nprev, nobjs = parse, _objects_of(parse.matches) or objs
+            elif width == 1:
+                # A statement that is not a request ("my grandson is coming over") is cheap to leave
+                # as context; an unparsed request is not.
+                cost = 3.0 if _STATEMENT.match(text.strip().lower()) else 100.0
+                step, nprev, nobjs = _question(text, parse, matcher, semantic), prev, objs
+            else:
+                continue
+            if cost0 + cost < best[i + width][0]:
+                best[i + width] = (cost0 + cost, done + [step], nprev, nobjs)
+    return best[n][1]
+
+
+def _objects_of(matches: Sequence[ClauseMatch]) -> list[str]:
+    names = []
+    for m in matches:
+        for slot in ("item_name", "item", "object", "object_name"):
+            if slot in m.slots:
+                names.append(str(m.slots[slot]))
+        if m.skill is not None and ActionType(m.skill.action_type) is ActionType.SENSE and m.slots.get("target"):
+            names.append(str(m.slots["target"]))
+    return list(dict.fromkeys(names))
+
+
+def _question(text: str, parse: Optional[ClauseParse], matcher: IntentMatcher,
+              semantic: SemanticParser) -> Understood:
+    template = matcher.question_for(text)
+    if parse is None or not parse.problem:
+        return Understood(text, question=template)
+    problem = parse.problem
+    skill = parse.skill
+    what = skill.name.replace("_", " ")
+    if problem.startswith("unknown:"):
+        phrase = problem.split(":", 1)[1]
+        known = _known_for(skill, semantic)
+        hint = f" I know: {', '.join(known[:12])}." if known else ""
+        return Understood(text, question=f"In \"{text}\", I don't know \"{phrase}\".{hint} What do you mean?")
+    if problem.startswith("ambiguous:"):
+        _, said, choices = problem.split(":", 2)
+        return Understood(text, question=f"In \"{text}\", which {said} do you mean: {choices}?")
+    if problem.startswith("option:"):
+        _, value, device = problem.split(":", 2)
+        options = semantic.options.get(device, [])
+        return Understood(text, question=(f"\"{value}\" is not an option of the {device}; it offers: "
+                                          f"{', '.join(options)}. Which one should I use?"))
+    if problem.startswith("missing:"):
+        slot = problem.split(":", 1)[1].strip()
+        spec = semantic.fields[skill.name].get(slot)
+        desc = f" ({spec.description.rstrip('.')})" if spec is not None and spec.description else ""
+        return Understood(text, question=(f"I think \"{text}\" means {what}, but I need the "
+                                          f"{slot.replace('_', ' ')}{desc}. What should it be?"))
+    return Understood(text, question=template)
+
+
+def _known_for(skill: "Skill", semantic: SemanticParser) -> list[str]:
+    keys: list[str] = []
+    for spec in semantic.fields[skill.name].values():
+        keys.extend(k for k in spec.vocabulary if k not in keys)
+    if not keys and any(n == "device" for n in semantic.fields[skill.name]):
+        keys = ["devices"]
+    names = []
+    for key in keys:
+        names.extend(e.canonical for e in semantic.linker.entries(key))
+    return list(dict.fromkeys(names))
+
+
+def needs_drive(call_params: Mapping[str, Any], clause: str, semantic: SemanticParser) -> tuple[str, bool]:
+    """The place a look has to be taken from and whether the clause names it:
+    the furniture or place the clause names, else where the object normally
+    is; "" when the desk camera sees it (a desk container is named)."""
+    toks = tokens(clause)
+    mentions = semantic.linker.find(toks)
+    for m in mentions:
+        keys = m.keys
+        if "containers" in keys and "furniture" not in keys and "places" not in keys:
+            return "", False  # "is the pillbox on the tray?": the arm's cameras see it
+    for m in mentions:
+        for e in m.entries:
+            if e.key == "places":
+                return e.canonical, True
+            if e.key == "furniture" and semantic.located.get(e.canonical):
+                return semantic.located[e.canonical], True
+    target = str(call_params.get("target") or "")
+    return semantic.located.get(target.lower(), ""), False
+
+
+MAX_REQUEST_CHARS = 1000
+_CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")
+
+
+def clean_request(request: str) -> str:
+    """Control characters out, whitespace collapsed; "" when nothing is left."""
+    text = _CONTROL.sub(" ", request or "")
+    return " ".join(text.split())
