@@ -33,7 +33,7 @@ class Speak(Skill):
         'announce that <dinner is ready>',
         'tell everyone <good night>',
     )
-    sentences = ("(say|tell me|announce) {message}",)
+    sentences = ("(say|announce) {message}",)
 
     def execute(self, params: SpeakParams, ctx: SkillContext) -> SkillResult:
         return _deliver(ctx, "speech_out", params.message, {"message": params.message})

@@ -149,6 +149,9 @@ class Skill(ABC):
     #: True for a skill that only reads (a lookup, an observation), False for one
     #: that changes something; None: inferred (sense actions read).
     informational: ClassVar[Optional[bool]] = None
+    #: The world list of the devices a skill drives when it takes no device
+    #: parameter ("climate_devices"): naming one of them in a request is about this skill.
+    controls: ClassVar[str] = ""
     agent: ClassVar[str] = ""
 
     @abstractmethod

@@ -170,6 +170,7 @@ class MiniLMEncoder(_CachedEncoder):
             config = json.loads(z.read("config.json"))
             self._tok = Tokenizer.from_str(z.read("tokenizer.json").decode("utf-8"))
             w = _read_safetensors(z.read("model.safetensors"))
+        self._words: Optional[frozenset[str]] = None
         self._tok.no_padding()
         self._tok.enable_truncation(max_length=max_tokens)
         self.heads = int(config["num_attention_heads"])
@@ -195,6 +196,13 @@ class MiniLMEncoder(_CachedEncoder):
                 "f_w": w[p + "output.dense.weight"].T.copy(), "f_b": w[p + "output.dense.bias"],
                 "ln2": (w[p + "output.LayerNorm.weight"], w[p + "output.LayerNorm.bias"]),
             })
+
+    def words(self) -> frozenset[str]:
+        """Whole English words of the model's WordPiece vocabulary: a dictionary to tell
+        a typo ("wether") from a word the parser does not use ("whole", "ready")."""
+        if self._words is None:
+            self._words = frozenset(w for w in self._tok.get_vocab() if w.isalpha() and w.islower())
+        return self._words
 
     def _ln(self, x: "np.ndarray", wb: tuple["np.ndarray", "np.ndarray"]) -> "np.ndarray":
         mu = x.mean(-1, keepdims=True)
@@ -270,6 +278,9 @@ class HashingEncoder(_CachedEncoder):
     """Hashed word unigrams and bigrams plus character trigrams: spelling similarity only."""
 
     name = "hashing"
+
+    def words(self) -> frozenset[str]:
+        return frozenset()
 
     def __init__(self, dim: int = 1024) -> None:
         super().__init__()

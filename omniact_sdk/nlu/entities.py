@@ -17,7 +17,7 @@ from typing import Mapping, Optional, Sequence
 
 from .lexicon import DETERMINERS, SYNONYMS
 
-_TOKEN = re.compile(r"\d+(?:[.,]\d+)?|[a-z0-9]+(?:'[a-z]+)?|%|°")
+_TOKEN = re.compile(r"\d+[.,]\d+(?![a-z0-9])|[a-z0-9]+(?:'[a-z]+)?|%|°")
 
 
 def tokens(text: str) -> list[str]:
@@ -78,7 +78,7 @@ class EntityLinker:
     """Index of a world's names; :meth:`find` lists the mentions in a token list."""
 
     def __init__(self, world: Mapping[str, Sequence[str]], *, keys: Optional[Sequence[str]] = None,
-                 fuzzy_cutoff: float = 86.0) -> None:
+                 fuzzy_cutoff: float = 80.0) -> None:
         self.world = {k: list(v) for k, v in world.items()}
         self.fuzzy_cutoff = fuzzy_cutoff
         self.index: dict[tuple[str, ...], list[tuple[Entry, bool]]] = {}

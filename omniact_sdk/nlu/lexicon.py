@@ -27,7 +27,7 @@ SYNONYMS: dict[str, str] = {
     "music player": "audio player", "counter": "kitchen counter", "countertop": "kitchen counter",
     "work station": "manipulation station", "workstation": "manipulation station", "arm station": "manipulation station",
     "robot arm station": "manipulation station", "corner": "corner area", "bin": "basket",
-    "brolly": "umbrella", "desk": "table", "parasol": "umbrella", "house mode": "home mode", "hot water heater": "water heater",
+    "brolly": "umbrella", "desk": "table", "house": "home mode", "parasol": "umbrella", "house mode": "home mode", "hot water heater": "water heater",
 }
 
 #: Words and phrases that name common enum values of device skills.
@@ -43,14 +43,15 @@ ENUM_WORDS: dict[str, tuple[str, ...]] = {
     "cool": ("cool", "cooling", "cooler", "chill", "colder", "cold air"),
     "heat": ("heat", "heating", "heater", "warm", "warmer", "warm up", "hotter"),
     "auto": ("auto", "automatic", "automatically"),
-    "dry": ("dry", "dehumidify", "dehumidifier", "dehumidifying", "humid", "dry mode"),
+    "dry": ("dry", "dehumidify", "dehumidifier", "dehumidifying", "humid", "dry mode", "damp", "muggy", "sticky"),
     "fan_only": ("fan only", "just the fan", "only the fan", "fan mode", "only fan", "just fan", "run the fan",
                  "just run the fan"),
-    "play": ("play", "put on", "start playing", "stream", "listen"),
+    "play": ("play", "put on", "start playing", "stream", "listen", "hear"),
     "pause": ("pause", "hold"),
     "resume": ("resume", "continue", "unpause", "carry on", "keep playing"),
     "stop": ("stop", "end", "silence", "quiet", "kill", "turn off", "switch off", "shut off", "enough"),
-    "set_volume": ("volume", "louder", "quieter", "softer"),
+    "set_volume": ("volume", "louder", "quieter", "softer", "turn down the volume", "lower the volume",
+                   "raise the volume", "turn up the volume"),
     "list": ("list", "read", "show", "what's on", "what is on", "what do i need", "check", "tell"),
     "add": ("add", "put", "write", "include", "need", "buy", "get more", "out of", "ran out", "run out"),
     "remove": ("remove", "delete", "take off", "cross off", "strike", "drop", "no longer need", "don't need",

@@ -54,7 +54,8 @@ gonna wanna gotta like okay ok hey hi oh um uh er so well up down out off over b
 go get make let know want need think guess mind time moment currently
 first firstly next lastly afterwards meanwhile anyway anyways exactly actually honestly literally basically
 already still yet ever even though sure sec second minute bit real quick quickly soon whenever gone
-look looks like seems seem feel feels would love like'd i'd you'd we'd could've kind sort""".split())
+looks like seems seem feel feels would love like'd i'd you'd we'd could've kind sort
+have has had having once around instead anything something way bump crank ever""".split())
 
 #: Words that introduce a free-text value, by parameter name; a skill can say it with
 #: ``Field(json_schema_extra={"introduced_by": [...]})``.
@@ -64,7 +65,7 @@ FREE_TEXT_MARKERS: dict[str, tuple[str, ...]] = {
     "message": ("saying", "that", "say", "says", "with", "telling"),
     "query": ("for", "about", "on", "up"),
     "title": ("about", "on", "of", "for", "is", "are", "was"),
-    "content": ("that", "remember", "note", "mind", "forget", "on"),
+    "content": ("that", "remember", "note", "mind", "on"),
     "topic": ("to", "on"),
     "track": ("track", "song"),
 }
@@ -78,7 +79,7 @@ MASK = "something"
 #: Free-text parameters that take any words; other short ones take only words the
 #: skill itself uses (its examples, templates, description): "music", "tech".
 OPEN_TEXT = frozenset({"query", "message", "content", "title", "location", "timezone", "track", "item", "name",
-                       "entity_id", "tracking_number", "url", "text", "note"})
+                       "entity_id", "tracking_number", "text", "note"})
 TIME_SLOTS = frozenset({"start", "end", "day", "date", "when"})
 
 
@@ -110,7 +111,7 @@ class ClauseParse:
 def _template_readings(template: str) -> list[str]:
     """``"(turn|switch) on [the] {device}"`` -> ["turn on device", "switch on the device"]."""
     sentence, _ = split_fixed(template)
-    sentence = re.sub(r"\{(\w+)(?::(\w+))?\}", lambda m: (m.group(2) or m.group(1)).replace("_", " "), sentence)
+    sentence = re.sub(r"\{(\w+)(?::(\w+))?\}", MASK, sentence)
 
     def pick(text: str, last: bool, keep_optional: bool) -> str:
         prev = None
@@ -140,6 +141,9 @@ class MeaningIndex:
         self.exemplars: list[Exemplar] = []
         self.cue_words: dict[str, set[str]] = {}
         self.known_words: dict[str, set[str]] = {}
+        self._distinctive: dict[str, set[str]] = {}
+        self._stems: dict[str, set[str]] = {}
+        self._markers: dict[tuple[str, str], tuple[str, ...]] = {}
         values: set[str] = set()
         for skill in registry:
             texts: list[Exemplar] = []
@@ -194,6 +198,42 @@ class MeaningIndex:
         except OSError:
             pass
         return arr
+
+    def markers(self, skill: str, param: str) -> tuple[str, ...]:
+        """Words that introduce a free-text value: the defaults for the parameter name,
+        the word before ``{param}`` in the skill's templates, and the word before a
+        ``<value>`` in its examples when the skill has one free-text parameter."""
+        key = (skill, param)
+        if key not in self._markers:
+            found = list(FREE_TEXT_MARKERS.get(param, ()))
+            s = next((x for x in self.registry if x.name == skill), None)
+            if s is not None:
+                for raw in s.sentences:
+                    for m in re.finditer(r"(\w+)\]?\s*\{" + re.escape(param) + r"\}", split_fixed(raw)[0]):
+                        found.append(m.group(1).lower())
+                free = [n for n, f in skill_fields(s).items() if f.kind == "text" and not f.vocabulary]
+                if free == [param] or (param in free and len(free) == 1):
+                    for raw in s.examples:
+                        for m in re.finditer(r"(\w+)\s*<", raw):
+                            found.append(m.group(1).lower())
+            self._markers[key] = tuple(dict.fromkeys(w for w in found if w not in ("the", "a", "my")))
+        return self._markers[key]
+
+    def cue_stems(self, skill: str) -> set[str]:
+        if skill not in self._stems:
+            self._stems[skill] = {_stem(w) for w in self.cue_words.get(skill, set())}
+        return self._stems[skill]
+
+    def distinctive(self, skill: str) -> set[str]:
+        """The skill's content words that at most one other skill also uses: "list",
+        "checklist", "volume" are evidence; "put", "set", "turn" are not."""
+        if skill not in self._distinctive:
+            counts: dict[str, int] = {}
+            for name in self.cue_words:
+                for w in cue_only(self, name):
+                    counts[w] = counts.get(w, 0) + 1
+            self._distinctive[skill] = {w for w in cue_only(self, skill) if counts.get(w, 0) <= 2}
+        return self._distinctive[skill]
 
     def masked(self, toks: Sequence[str], keep: set[int]) -> str:
         """Words no skill uses (a topic, a name, a message) replaced by one placeholder,
@@ -265,6 +305,9 @@ class _Fill:
     problem: str = ""
     unknown: str = ""
     unclaimed: set[int] = field(default_factory=set)  # names no slot took: never explained by skill words
+    claimed: set[int] = field(default_factory=set)  # tokens of names a slot took
+    from_exemplar: set[str] = field(default_factory=set)  # slots the nearest exemplar filled
+    exemplar_sim: float = 0.0
 
 
 class SemanticParser:
@@ -272,6 +315,7 @@ class SemanticParser:
 
     def __init__(self, registry: "SkillRegistry", world: Mapping[str, Sequence[str]], encoder: Any, *,
                  threshold: float = 0.42, sure: float = 0.7, slack_score: float = 0.55,
+                 weak_text_score: float = 0.55,
                  index: Optional[MeaningIndex] = None) -> None:
         self.registry = registry
         self.world = {k: list(v) for k, v in world.items()}
@@ -279,12 +323,15 @@ class SemanticParser:
         self.threshold = threshold
         self.sure = sure
         self.slack_score = slack_score
+        self.weak_text_score = weak_text_score
         self.index = index or MeaningIndex(registry, encoder)
         self.linker = EntityLinker(self.world, keys=[k for k in self.world if k not in ("located", "options")])
         self.fields = {s.name: skill_fields(s) for s in registry}
         self.vocab = {name: {n: resolve_vocabulary(f.vocabulary, self.world) for n, f in fs.items()}
                       for name, fs in self.fields.items()}
         self.located = _pairs(self.world.get("located", []))
+        self._vocab_words: Optional[set[str]] = None
+        self._by_length: dict[int, list[str]] = {}
         self.options = {k: [o.strip() for o in v.split(";") if o.strip()]
                         for k, v in _pairs(self.world.get("options", [])).items()}
 
@@ -306,7 +353,7 @@ class SemanticParser:
     # -- one clause ------------------------------------------------------------
     def parse(self, text: str, *, previous: Optional[ClauseParse] = None,
               last_objects: Sequence[str] = ()) -> Optional[ClauseParse]:
-        toks = self.linker.numbered([t for t in tokens(text) if t not in FILLERS])
+        toks = self.linker.numbered(self._spell([t for t in tokens(text) if t not in FILLERS]))
         if not any(t.isalnum() for t in toks):
             return None
         if previous is not None and "one" in toks:  # "and the entrance one?" -> "and the entrance light?"
@@ -322,6 +369,12 @@ class SemanticParser:
                                toks, mentions, quantities, last_objects, inherit=previous)
             if not again.problem:
                 return again
+            # "turn off the AC, the entrance light": the same words said of another thing.
+            said = self._substituted(previous, toks, mentions)
+            if said:
+                other = self.parse(said, last_objects=last_objects)
+                if other is not None and not other.problem:
+                    return other
         question = bool(toks) and toks[0] in QUESTION_OPENERS
         named = {i for m in mentions for i in range(m.start, m.end)}
         cands = self.index.rank(" ".join(toks), masked=self.index.masked(toks, named))
@@ -337,6 +390,61 @@ class SemanticParser:
             if first_problem is None:
                 first_problem = attempt
         return first_problem
+
+    def _spell(self, toks: list[str]) -> list[str]:
+        """Typos and texting shorthand to the words the parser knows ("wether" -> weather,
+        "teh" -> the, "tmrw" -> tomorrow); names are corrected by the entity linker."""
+        vocab = self._vocabulary()
+        english = getattr(self.encoder, "words", lambda: frozenset())()
+        out = []
+        for t in toks:
+            if t in TEXTING:
+                out.extend(TEXTING[t].split())
+                continue
+            if t in vocab or t in english or len(t) < 4 or not t.isalpha() or _stem(t) in vocab:
+                out.append(t)  # a word, only not one the skills use: leave it (and maybe ask)
+                continue
+            # One edit (a transposition counts as one) for short words, two for long ones;
+            # ties go to the same length and the same first letter ("trun" -> turn, not run).
+            limit = 1 if len(t) <= 5 else 2
+            best, key = t, None
+            for w in self._by_length.get(len(t), []) + self._by_length.get(len(t) - 1, []) + \
+                    self._by_length.get(len(t) + 1, []):
+                d = _osa(t, w)
+                if d <= limit:
+                    k = (d, len(w) != len(t), w[0] != t[0], w)
+                    if key is None or k < key:
+                        best, key = w, k
+            out.append(best)
+        return out
+
+    def _vocabulary(self) -> set[str]:
+        if self._vocab_words is None:
+            words = set(self.index.all_cue) | set(STOPWORDS) | set(FILLERS) | set(DAY_WORDS)
+            for phrases in ENUM_WORDS.values():
+                for p in phrases:
+                    words.update(tokens(p))
+            for phrase in self.linker.index:
+                words.update(phrase)
+            words.update(_NUMBER_WORDS)
+            words = {w for w in words if w.isalpha()}
+            self._vocab_words = words
+            self._by_length = {}
+            for w in words:
+                if len(w) >= 3:
+                    self._by_length.setdefault(len(w), []).append(w)
+        return self._vocab_words
+
+    def _substituted(self, previous: ClauseParse, toks: Sequence[str], mentions: Sequence[Mention]) -> str:
+        """The previous clause with its last name replaced by the names of this one."""
+        text = previous.matches[0].text if previous.matches else ""
+        ptoks = self._spell(tokens(text))
+        pm = self.linker.find(ptoks)
+        if not pm:
+            return ""
+        last = pm[-1]
+        names = " ".join(" ".join(toks[m.start:m.end]) for m in mentions)
+        return " ".join(ptoks[:last.start] + [names] + ptoks[last.end:])
 
     def _elliptic(self, toks: Sequence[str], mentions: Sequence[Mention]) -> bool:
         inside = {i for m in mentions for i in range(m.start, m.end)}
@@ -371,8 +479,11 @@ class SemanticParser:
         self._check_options(specs, f)
         # Every content word must be explained.
         in_quantity = {i for q in quantities for i in range(q.start, q.end)}
+        stems = self.index.cue_stems(skill.name)
+        info = _reads_only(skill)
         leftover = [i for i, t in enumerate(toks) if i not in f.used and (i in in_quantity or i in f.unclaimed or (
-            t not in STOPWORDS and t not in cue and t not in ELLIPSIS_WORDS and not _is_number_word(t)))]
+            t not in STOPWORDS and t not in cue and _stem(t) not in stems and t not in ELLIPSIS_WORDS
+            and not _is_number_word(t) and not (info and t in INFO_VERBS)))]
         leftover = self._forgivable(leftover, toks, mentions, quantities, cue, cand.score)
         if leftover and not f.problem:
             words = " ".join(toks[i] for i in leftover)
@@ -381,11 +492,23 @@ class SemanticParser:
         missing = [n for n, s in specs.items() if s.required and n not in f.slots]
         if missing and not f.problem:
             f.problem = f"missing: {missing[0]}"
+        # An acting skill must be told something: "it's so noisy" is no request to play.
+        if not f.problem and not _reads_only(skill) and not (set(f.said) - set(f.from_exemplar)) and \
+                f.exemplar_sim < 0.75 and not inherit:
+            f.problem = "vague"
         # Evidence: a word of the skill's own, unless the meaning is unmistakable.
         if not f.problem and cand.score < self.sure and not inherit:
-            own = cue_only(self.index, skill.name)
-            if not any(t in own for t in toks):
+            own = self.index.distinctive(skill.name)
+            own_stems = {_stem(w) for w in own}
+            if not any(t in own or _stem(t) in own_stems for t in toks):
                 f.problem = "no evidence"
+        # A parse that is mostly one free-text value needs a close exemplar ("open the garage door"
+        # is no checklist name).
+        if not f.problem and f.wild and cand.score < self.sure:
+            wild = sum(len(tokens(str(f.slots[w]))) for w in f.wild if w in f.slots)
+            content = sum(t not in STOPWORDS for t in toks)
+            if wild * 2 >= max(1, content) and cand.score < self.weak_text_score:
+                f.problem = "weak"
         return self._result(cand, f)
 
     def _forgivable(self, leftover: list[int], toks: list[str], mentions: list[Mention],
@@ -402,6 +525,7 @@ class SemanticParser:
         while nxt < len(toks) and toks[nxt] in DETERMINERS:
             nxt += 1
         modifies = nxt in starts or (nxt < len(toks) and toks[nxt] in cue and toks[nxt] not in STOPWORDS)
+        modifies = modifies or toks[i - 1] in ("to", "at", "into", "onto", "on", "in")  # "the fan to *turbo*"
         in_number = any(q.start <= i < q.end for q in quantities)
         elsewhere = toks[i] in self.index.all_cue  # a word of another skill starts another request
         named = any(m.start <= i < m.end for m in mentions)
@@ -454,6 +578,25 @@ class SemanticParser:
                 f.slots[name] = best[3]
                 f.said[name] = " ".join(toks[best[2]:best[4]])
                 f.used.update(range(best[2], best[4]))
+                if spec.required and self._second_value(spec, toks, best, f):
+                    f.problem = "two actions"  # "take eggs off and add butter": two requests in one clause
+
+    def _second_value(self, spec: FieldSpec, toks: list[str], best: tuple[Any, ...], f: _Fill) -> bool:
+        """Another specific value of the same enum named in the clause, not negated."""
+        for value in spec.enum:
+            if value == best[3] or str(value) in GENERIC_VALUES:
+                continue
+            for w in {str(value), str(value).replace("_", " ")} | set(ENUM_WORDS.get(str(value), ())):
+                phrase = tokens(w)
+                if len(phrase) < 2 and w != str(value):
+                    continue  # single lexicon words ("up", "off") are too loose to split a clause on
+                pos = _phrase_at(toks, phrase)
+                if pos < 0 or any(i in f.used for i in range(pos, pos + len(phrase))):
+                    continue
+                if pos > 0 and toks[pos - 1] in NEGATIONS:
+                    continue
+                return True
+        return False
 
     def _device_by_option(self, toks: list[str], quantities: list[Quantity], f: _Fill) -> str:
         """The one select device whose options the clause names ("sleep mode" -> home mode)."""
@@ -522,7 +665,7 @@ class SemanticParser:
         named = []
         for o in options:  # the option said last is the one asked for ("set the home to away")
             pos = _phrase_at(toks, tokens(o))
-            if pos >= 0 and not any(i in f.used for i in range(pos, pos + len(tokens(o)))):
+            if pos >= 0 and not any(i in f.claimed for i in range(pos, pos + len(tokens(o)))):
                 named.append((pos, o))
         if named:
             pos, o = max(named)
@@ -598,6 +741,8 @@ class SemanticParser:
                 if not entries:
                     continue
                 r = _role(toks, m.start)
+                if role == "with" and not _after(toks, m.start, ("with", "carrying", "bring", "take")):
+                    continue
                 if role == "source" and r != "source":
                     continue
                 if role == "target" and r != "target":
@@ -615,6 +760,8 @@ class SemanticParser:
                     chosen.append((m, _prefer(entries, vocab)))
                 if role != "many":
                     break
+            if not chosen and any(k.endswith("devices") for k in vocab):
+                chosen = self._device_of_place(pending, vocab, toks)
             if not chosen and _has_pronoun(toks):
                 if role == "many" and last_objects:
                     chosen = [(None, o) for o in last_objects]
@@ -631,6 +778,7 @@ class SemanticParser:
             for m, _ in chosen:
                 if m is not None:
                     f.used.update(range(m.start, m.end))
+                    f.claimed.update(range(m.start, m.end))
                     if m in pending:
                         pending.remove(m)
             f.slots[spec.name] = values[0]
@@ -639,16 +787,34 @@ class SemanticParser:
                 f.instances, f.instance_slot = values, spec.name
         self._unclaimed(skill, toks, pending, f)
 
+    def _device_of_place(self, pending: Sequence[Mention], vocab: Sequence[str],
+                         toks: list[str]) -> list[tuple[Optional[Mention], str]]:
+        """"it's too dark in the living room" -> the living room light: the one device of
+        the slot's kind named after a place the clause mentions."""
+        for m in pending:
+            place = next((e.canonical for e in m.entries if e.key in ("places", "furniture")), "")
+            if not place:
+                continue
+            devices = [e.canonical for key in vocab for e in self.linker.entries(key)
+                       if e.canonical.lower().startswith(place.lower() + " ")]
+            if len(set(devices)) == 1:
+                return [(m, devices[0])]
+        return []
+
     def _unclaimed(self, skill: str, toks: list[str], pending: Sequence[Mention], f: _Fill) -> None:
         """A device the skill itself controls may be named ("turn the speaker down");
         any other name no slot took is left unexplained (it belongs to another call)."""
         cue = self.index.cue_words.get(skill, set())
         kinds = {k for v in self.vocab.get(skill, {}).values() for k in v}
         for m in pending:
-            if any(e.key.endswith("devices") for e in m.entries) and all(t in cue for t in toks[m.start:m.end]):
-                f.used.update(range(m.start, m.end))
-            elif m.keys & kinds & {"places", "furniture"} and _locative(toks, m.start):
+            controls = getattr(self.registry.get(skill), "controls", "")
+            if controls and controls in m.keys:
+                f.used.update(range(m.start, m.end))  # the device the skill drives ("the speaker")
+            elif m.keys & kinds & {"places", "furniture", "containers"} and _locative(toks, m.start) and \
+                    _reads_only(self.registry.get(skill)):
                 f.used.update(range(m.start, m.end))  # "is the umbrella *by the front door*": where to look
+            elif not (m.keys & kinds) and all(t in cue for t in toks[m.start:m.end]):
+                f.used.update(range(m.start, m.end))  # "do I need an *umbrella*": the skill's own word
             else:
                 f.unclaimed.update(range(m.start, m.end))
 
@@ -712,7 +878,7 @@ class SemanticParser:
                         span = list(range(pos, pos + width))
                         break
             else:
-                markers = FREE_TEXT_MARKERS.get(spec.name, ())
+                markers = self.index.markers(skill, spec.name)
                 opens = [x for x in free if x.name in OPEN_TEXT and x.name not in f.slots]
                 if markers and (len(opens) > 1 or not spec.required or any(toks[i] in markers for i in content)):
                     for i in content:
@@ -723,8 +889,9 @@ class SemanticParser:
                                     break
                                 run.append(j)
                             span = trim(run)
-                            if span and spec.name in ("location", "timezone"):
-                                span = [j for j in span if toks[j] not in DAY_WORDS and toks[j] not in STOPWORDS]
+                            if span and spec.name in ("location", "timezone"):  # a place is no day or number
+                                span = [j for j in span if toks[j] not in DAY_WORDS and toks[j] not in STOPWORDS
+                                        and not _is_number_word(toks[j]) and toks[j] != "%"]
                             if span:
                                 break
                 else:
@@ -741,7 +908,7 @@ class SemanticParser:
                 content = [i for i in content if i < lo or i > hi]
 
     def _introduced(self, skill: str, name: str, toks: list[str], start: int) -> bool:
-        own = cue_only(self.index, skill) | set(FREE_TEXT_MARKERS.get(name, ()))
+        own = cue_only(self.index, skill) | set(self.index.markers(skill, name)) | INFO_VERBS
         return any(t in own for t in toks[:start])
 
     def _fill_from_exemplar(self, specs: Mapping[str, FieldSpec], f: _Fill,
@@ -750,17 +917,23 @@ class SemanticParser:
         numbered = bool(find_quantities(toks))
         # Prefer exemplars shaped like the clause (with a number or without).
         ordered = sorted(nearest[:6], key=lambda p: (bool(find_quantities(tokens(p[1].text))) != numbered, -p[0]))
-        for _, ex in ordered[:3]:
+        for sim, ex in ordered[:3]:
+            applied = False
             for name, value in ex.fixed.items():
                 if name in f.slots or name not in specs:
                     continue
+                if not specs[name].required and sim < 0.7 and ex.weight < 1.0:
+                    continue  # a template's optional value ("category") only when it says nearly the same
                 if isinstance(value, str) and days:  # "rain today" said of tomorrow is "rain tomorrow"
                     for d in ("today", "tomorrow"):
                         if d in value.split() and days[0] in ("today", "tomorrow") and days[0] != d:
                             value = value.replace(d, days[0])
                 f.slots[name] = value
                 f.said[name] = str(value)
-            if ex.fixed:
+                f.from_exemplar.add(name)
+                f.exemplar_sim = max(f.exemplar_sim, sim)
+                applied = True
+            if applied:
                 break
 
 
@@ -773,10 +946,8 @@ def cue_only(index: MeaningIndex, skill: str) -> set[str]:
     key = (id(index), skill)
     words = _CUE_ONLY.get(key)
     if words is None:
-        placeholders = {w for s in index.registry if s.name == skill for n in s.Params.model_fields
-                        for w in n.split("_")}
         words = {w for w in index.cue_words.get(skill, set()) if w not in STOPWORDS and w not in DETERMINERS
-                 and w not in placeholders and not _is_number_word(w)}
+                 and w != MASK and not _is_number_word(w)}
         _CUE_ONLY[key] = words
     return words
 
@@ -813,6 +984,13 @@ def _head_noun(previous: "ClauseParse") -> str:
     return ""
 
 
+def _after(toks: Sequence[str], start: int, words: Sequence[str]) -> bool:
+    j = start - 1
+    while j >= 0 and toks[j] in DETERMINERS:
+        j -= 1
+    return j >= 0 and toks[j] in words
+
+
 _LOCATIVE = frozenset("on in at by near under behind beside inside next around of".split())
 
 
@@ -821,6 +999,46 @@ def _locative(toks: Sequence[str], start: int) -> bool:
     while j >= 0 and toks[j] in DETERMINERS:
         j -= 1
     return j >= 0 and toks[j] in _LOCATIVE
+
+
+#: Request verbs any lookup can take ("check the news", "pull up my calendar").
+INFO_VERBS = frozenset("check show give tell read find fetch pull bring display open see get list".split())
+#: Texting shorthand and the commonest typos that fuzzy matching cannot catch (too short).
+TEXTING = {"u": "you", "ur": "your", "teh": "the", "pls": "please", "plz": "please", "tmrw": "tomorrow",
+           "tmr": "tomorrow", "2moro": "tomorrow", "tmoro": "tomorrow", "thx": "thanks", "lite": "light",
+           "temp": "temperature", "r": "are", "wanna": "want to", "gonna": "going to", "abt": "about",
+           "rn": "now", "asap": "now", "w": "with", "n": "and", "hw": "how", "wat": "what", "wut": "what"}
+
+
+def _stem(word: str) -> str:
+    """A crude English stem, enough for "rainy"/"raining"/"rain" and "scheduled"/"schedule"."""
+    for suffix in ("ing", "ed", "es", "y", "s", "d"):
+        if len(word) > len(suffix) + 2 and word.endswith(suffix):
+            return word[: -len(suffix)]
+    return word
+
+
+def _osa(a: str, b: str) -> int:
+    try:
+        from rapidfuzz.distance import OSA
+
+        return int(OSA.distance(a, b))
+    except ImportError:  # pragma: no cover - rapidfuzz is in the nlu extra
+        import difflib
+
+        return 0 if a == b else max(len(a), len(b)) - int(difflib.SequenceMatcher(None, a, b).ratio() * max(
+            len(a), len(b)))
+
+
+def _fuzz(a: str, b: str) -> float:
+    try:
+        from rapidfuzz import fuzz
+
+        return float(fuzz.ratio(a, b))
+    except ImportError:  # pragma: no cover
+        import difflib
+
+        return 100.0 * difflib.SequenceMatcher(None, a, b).ratio()
 
 
 def _quoted(text: str) -> list[str]:
@@ -848,6 +1066,8 @@ def _slot_role(name: str, has_item: bool) -> str:
         return "target"
     if name in ("item_name", "item", "object", "object_name"):
         return "many"
+    if name.startswith("with_"):
+        return "with"  # "go to the kitchen *with* the cup": carried, not looked for
     return ""
 
 

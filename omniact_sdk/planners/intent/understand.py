@@ -112,7 +112,7 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
         if any(_has_content(a.text) for a in run):
             run = [a for a in run if _has_content(a.text)] if all(
                 _has_content(a.text) or not _joins(a.text) for a in run) else run
-        if not run:
+        if not run or (not any(_has_content(a.text) for a in run) and len(segments) > 1):
             continue
         if semantic is None:
             out.extend(Understood(a.text, question=matcher.question_for(a.text)) for a in run)

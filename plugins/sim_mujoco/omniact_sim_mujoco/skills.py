@@ -165,6 +165,8 @@ class NavigateTo(Skill):
         'return to the living room',
         'go back to the manipulation station',
         'make your way to the sofa',
+        'wait by the front door',
+        'stay in the kitchen',
     )
     sentences = (
         "(go|move|navigate|drive|head) [over] to [the] {target_location} [area]",

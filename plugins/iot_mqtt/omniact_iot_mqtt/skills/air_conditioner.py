@@ -37,6 +37,7 @@ class ControlAirConditioner(MqttSkill):
     domain = Domain.CYBER
     Params = AirConditionerParams
     kind = CLIMATE
+    controls = "climate_devices"  # the world key iot_mqtt publishes for this kind
     examples = (
         'turn the AC on|action=on',
         'switch the air conditioning off|action=off',

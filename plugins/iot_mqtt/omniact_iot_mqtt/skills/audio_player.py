@@ -41,6 +41,7 @@ class PlayAudio(MqttSkill):
     domain = Domain.CYBER
     Params = AudioParams
     kind = AUDIO
+    controls = "audio_devices"  # the world key iot_mqtt publishes for this kind
     examples = (
         'put on some music|action=play',
         'play something relaxing|action=play',

@@ -22,7 +22,9 @@ from ..settings import ToolSettings
 
 class Params(SkillParams):
     action: Literal["list", "add", "remove"] = Field(description="list the items, add one, or remove one.")
-    item: Optional[str] = Field(default=None, max_length=200, description="The item to add or remove.")
+    # Groceries are free text, not objects the robots can see.
+    item: Optional[str] = Field(default=None, max_length=200, description="The item to add or remove.",
+                                json_schema_extra={"vocabulary": []})
 
     @model_validator(mode="after")
     def _item_needed(self) -> "Params":
