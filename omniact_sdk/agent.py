@@ -13,7 +13,7 @@ import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Optional, Protocol
 
-from .actions import PlannerStep, StepFeedback
+from .actions import CallOutcome, PlannerStep, ResultCode, SkillResult, StepFeedback
 from .planners.base import PlanningContext
 from .validation import StepValidationError, ValidatedStep
 
@@ -78,6 +78,8 @@ class Agent:
         self.max_steps = max_steps
         self.max_invalid = max_invalid
         self.on_event = on_event or (lambda event: None)
+        self._rules_key: Any = None
+        self._rules: Any = None
 
     # -- memory helpers ----------------------------------------------------------
     def _record(self, event: Any) -> None:
@@ -89,6 +91,58 @@ class Agent:
             return "", 0
         ctx = self.memory.context(request)
         return ctx.text, ctx.tokens
+
+    def _guard(self, registry: Any, world: dict[str, list[str]]) -> Any:
+        """The constraint guard over the user's standing instructions in memory, or None."""
+        if self.memory is None:
+            return None
+        from .memory.records import ReflectionKind
+
+        sentences = tuple(r.content for r in self.memory.reflections(ReflectionKind.PREFERENCE))
+        if not sentences:
+            return None
+        key = (sentences, id(registry))
+        if self._rules_key != key:
+            from .planners.rules import ConstraintGuard, compile_rules
+
+            parser = self._rule_parser(registry, world)
+            self._rules_key = key
+            self._rules = ConstraintGuard(compile_rules(sentences, parser)) if parser is not None else None
+        return self._rules
+
+    def _rule_parser(self, registry: Any, world: dict[str, list[str]]) -> Any:
+        make = getattr(self.planner, "semantic", None)  # the intent planner's own parser, when it has one
+        if callable(make):
+            parser = make(registry, world)
+            if parser is not None:
+                return parser
+        try:
+            from .nlu.encoder import default_encoder
+            from .planners.intent.semantic import SemanticParser
+
+            return SemanticParser(registry, world, default_encoder())
+        except ImportError:  # no NumPy: rules stay text in the memory context
+            return None
+
+    def _apply_guard(self, step: PlannerStep, guard: Any, number: int) -> tuple[PlannerStep, Optional[StepFeedback]]:
+        """Defaults from memory filled in; a call against a prohibition is refused, not run."""
+        if guard is None or step.next_step is None:
+            return step, None
+        calls, refused = [], []
+        for call in step.calls:
+            verdict = guard.check(call)
+            if verdict.refused_by is not None:
+                refused.append(verdict)
+            calls.append(verdict.call)
+        if refused:
+            outcomes = [CallOutcome(call=v.call, result=SkillResult.failure(ResultCode.REJECTED, v.message,
+                                                                              rule=v.refused_by.text))
+                        for v in refused]
+            for v in refused:
+                self.on_event(AgentEvent("refused", number, f"{v.call.action}: {v.message}"))
+            return step, StepFeedback(step_number=number, outcomes=outcomes)
+        changed = step.model_copy(update={"next_step": calls if isinstance(step.next_step, list) else calls[0]})
+        return changed, None
 
     def _observation(self) -> Any:
         if self.memory is None:
@@ -114,6 +168,7 @@ class Agent:
         world = self.runtime.world_names()
         history: list[StepFeedback] = []
         invalid = 0
+        guard = self._guard(registry, world)
         result = RunResult(request=request, outcome="step_limit", final_report=None, steps=0, history=history)
         try:
             for number in range(1, self.max_steps + 1):
@@ -141,6 +196,15 @@ class Agent:
                         trace.step(step_number=number, t_start=t0, memory_tokens=memory_tokens,
                                    planner_step=step, feedback=None)
                     break
+                step, refusal = self._apply_guard(step, guard, number)
+                if refusal is not None:
+                    history.append(refusal)
+                    for outcome in refusal.outcomes:
+                        self._record(SkillResultEvent.from_outcome(outcome))
+                    if trace is not None:
+                        trace.step(step_number=number, t_start=t0, memory_tokens=memory_tokens,
+                                   planner_step=step, feedback=refusal)
+                    continue
                 try:
                     validated = registry.validate_step(step.model_dump(mode="json", by_alias=False))
                 except StepValidationError as exc:

@@ -1,16 +1,23 @@
-"""Planner benchmark: intent-matching time per request (the paper's six
-requests and their rephrasings), intent-planner overhead per closed-loop step,
-and LLM-planner overhead per step excluding model time (prompt building,
-request encoding, parsing and validation against a loopback server whose
-answer is instant). Target: <= 5 ms per step excluding model time.
+"""Planner benchmark.
 
-``omniact bench planner [--quick] [--out DIR]``
+Understanding (per split of ``benchmarks/data/planner``: ``dev`` for tuning,
+``heldout`` never tuned on): exact-plan rate, wrong-action rate, ask rate and
+latency per request of the intent planner on everyday requests, with the
+names and skills of the started deployment (the embedded one by default), next
+to the same planner limited to its sentence templates. Overheads: intent
+matching per request, intent-planner cost per closed-loop step, and LLM-planner
+cost per step excluding model time (against a loopback server whose answer is
+instant; target <= 5 ms).
+
+``omniact bench planner [--quick] [--split dev|heldout|all] [--config FILE] [--out DIR]``
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import sys
 import statistics
 import threading
 import time
@@ -19,6 +26,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 DATA = Path(__file__).resolve().parents[2] / "tests" / "planners" / "data" / "requests.json"
+SPLITS = Path(__file__).resolve().parents[2] / "benchmarks" / "data" / "planner"
 _FALLBACK = [
     "Pick up the pillbox from the tray and put it into the basket.",
     "Set the water heater's target temperature to 55°C.",
@@ -142,13 +150,62 @@ def bench_llm_steps(registry: Any, steps: int) -> dict[str, float]:
         server.server_close()
 
 
+def deployment_names(config: str) -> tuple[Any, dict[str, list[str]]]:
+    """Skills and world names of a started deployment: what ``omniact run`` plans with."""
+    from ..config import load_deployment
+    from ..runtime import Runtime
+
+    runtime = Runtime(load_deployment(config)).start()
+    try:
+        return runtime.registry, runtime.world_names()
+    finally:
+        runtime.close()
+
+
+def bench_understanding(registry: Any, world: dict[str, list[str]], splits: list[str], *,
+                        limit: Optional[int] = None, progress: bool = True) -> dict[str, Any]:
+    """Each split with the full planner and with templates only; per-case outcomes."""
+    from ..planners.intent import IntentPlanner
+    from .planner_eval import evaluate_planner, load_cases, summarize
+
+    out: dict[str, Any] = {}
+    for split in splits:
+        path = SPLITS / f"{split}.json"
+        if not path.exists():
+            raise SystemExit(f"omniact bench planner: no case file {path}")
+        cases = load_cases(path)[:limit]
+        for variant, options in (("meaning", {}), ("templates", {"understanding": "templates"})):
+            def tick(done: int, total: int) -> None:
+                if progress and (done % 20 == 0 or done == total):
+                    print(f"\r  {split:8} {variant:9} {done}/{total}", end="" if done < total else "\n",
+                          file=sys.stderr, flush=True)
+
+            results = evaluate_planner(lambda: IntentPlanner(world=world, **options), cases, registry, world,
+                                       progress=tick)
+            out[f"{split}/{variant}"] = {"summary": summarize(results),
+                                         "cases": [r.__dict__ for r in results]}
+    return out
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="omniact bench planner", description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="small sizes for CI smoke")
     parser.add_argument("--out", default="benchmarks/results", help="folder for planner.json / planner.csv")
     parser.add_argument("--skills", choices=("standins", "installed"), default="standins",
-                        help="the paper's stand-in skills (default) or the installed plugins' skills")
+                        help="skills for the overhead measures: the paper's stand-ins (default) or the installed ones")
+    parser.add_argument("--split", choices=("dev", "heldout", "all", "none"), default="all",
+                        help="which everyday-request split(s) to score (default all; none: overheads only)")
+    parser.add_argument("--config", default="embedded",
+                        help="deployment whose started plugins give the skills and names (default embedded)")
     args = parser.parse_args(argv)
+    # The latency target is for one core: keep BLAS to one thread unless the caller chose.
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    understanding: dict[str, Any] = {}
+    if args.split != "none":
+        registry_u, world = deployment_names(args.config)
+        splits = ["dev", "heldout"] if args.split == "all" else [args.split]
+        understanding = bench_understanding(registry_u, world, splits, limit=40 if args.quick else None)
     if args.skills == "installed":
         from ..plugins import PluginHost
 
@@ -164,14 +221,36 @@ def main(argv: Optional[list[str]] = None) -> int:
         "intent_planner_per_step": bench_intent_steps(registry, requests, repeats),
         "llm_planner_overhead_per_step": bench_llm_steps(registry, 20 if args.quick else 200),
     }
+    if understanding:
+        print(f"understanding ({args.config} deployment; targets on heldout: exact >= 0.90, wrong <= 0.01, "
+              "median <= 50 ms)")
+        print(f"{'split/planner':22} {'cases':>5} {'exact':>6} {'wrong':>6} {'ask':>6} {'refuse ok':>9} "
+              f"{'median ms':>9} {'p95 ms':>7}")
+        for key, block in understanding.items():
+            s = block["summary"]
+            print(f"{key:22} {s['cases']:5d} {s['exact_plan_rate']:6.3f} {s['wrong_action_rate']:6.3f} "
+                  f"{s['ask_rate']:6.3f} {s['refusal_correct_rate']:9.3f} {s['median_ms']:9.1f} {s['p95_ms']:7.1f}")
     print(f"planner benchmark ({args.skills} skills, {len(requests)} requests, target <= 5 ms per step)")
     print(f"{'measure':32} {'median ms':>10} {'p95 ms':>8} {'max ms':>8} {'n':>6}")
     for name, r in rows.items():
         print(f"{name:32} {r['median_ms']:10.2f} {r['p95_ms']:8.2f} {r['max_ms']:8.2f} {r['n']:6d}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "planner.json").write_text(json.dumps({"skills": args.skills, "quick": args.quick, "results": rows},
+    (out / "planner.json").write_text(json.dumps({"skills": args.skills, "quick": args.quick, "results": rows,
+                                                  "understanding": {k: v["summary"] for k, v in
+                                                                    understanding.items()}},
                                                  indent=2), encoding="utf-8")
+    if understanding:
+        with open(out / "planner_cases.csv", "w", encoding="utf-8", newline="") as f:
+            import csv
+
+            w = csv.writer(f)
+            w.writerow(["split", "planner", "id", "expect", "outcome", "ms", "request", "calls", "question"])
+            for key, block in understanding.items():
+                split, variant = key.split("/")
+                for c in block["cases"]:
+                    w.writerow([split, variant, c["id"], c["expect"], c["outcome"], f"{1000 * c['seconds']:.1f}",
+                                c["request"], json.dumps(c["calls"], ensure_ascii=False), c["question"] or ""])
     with open(out / "planner.csv", "w", encoding="utf-8") as f:
         f.write("measure,median_ms,p95_ms,max_ms,n\n")
         for name, r in rows.items():

@@ -1,5 +1,9 @@
 """``omniact plan "REQUEST"``: a dry run of the configured planner. Every call is
-assumed to succeed and nothing is executed; the output is the calls it would make."""
+assumed to succeed and nothing is executed; the output is the calls it would make.
+
+The deployment is started as ``omniact run`` starts it, so that the plan uses
+the same skills and the same names (devices found on the broker, the
+simulator's objects and places) that a run would; no skill is called."""
 
 from __future__ import annotations
 
@@ -15,6 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("request", help='what the user asks, e.g. "go to the entrance and check the umbrella"')
     add_json_argument(parser)
     add_config_argument(parser)
+    parser.set_defaults(config="embedded")  # as omniact run: the same deployment, the same names
     parser.add_argument("--planner", metavar="NAME", default=None,
                         help="planner to use instead of the deployment's [planner] (e.g. intent, llm)")
     parser.add_argument("--max-steps", type=int, default=64, help="stop a planner that does not finish (64)")
@@ -24,12 +29,10 @@ def run(args: argparse.Namespace) -> int:
     from ..config import load_deployment
     from ..errors import ConfigError
     from ..planners.dry_run import dry_run
-    from ..planners.world import world_from_settings
+    from ..runtime import Runtime
 
     deployment = load_deployment(args.config)
-    host = deployment.plugin_host()
-    registry = host.skills()
-    planners = host.planners()
+    planners = deployment.plugin_host().planners()
     name = args.planner or deployment.planner.name
     if name not in planners:
         known = ", ".join(sorted(planners)) or "none"
@@ -39,8 +42,9 @@ def run(args: argparse.Namespace) -> int:
         planner = planners[name](**options)
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"planner.options: {exc}") from None
-    world = world_from_settings(deployment.settings)
-    result = dry_run(planner, args.request, registry, world=world, max_steps=args.max_steps)
+    with Runtime(deployment) as runtime:  # the names a run would see, from the started plugins
+        result = dry_run(planner, args.request, runtime.registry, world=runtime.world_names(),
+                         max_steps=args.max_steps)
     if args.json:
         print_json(result.as_json())
     else:

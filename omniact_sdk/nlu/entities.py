@@ -17,7 +17,7 @@ from typing import Mapping, Optional, Sequence
 
 from .lexicon import DETERMINERS, SYNONYMS
 
-_TOKEN = re.compile(r"\d+[.,]\d+(?![a-z0-9])|[a-z0-9]+(?:'[a-z]+)?|%|°")
+_TOKEN = re.compile(r"\d+[.,]\d+(?![^\W_])|[^\W_]+(?:'[^\W_]+)?|%|°")
 
 
 def tokens(text: str) -> list[str]:

@@ -350,6 +350,23 @@ class SemanticParser:
                 return False
         return True
 
+    def ambiguous_names(self, match: ClauseMatch) -> Optional[tuple[str, list[str]]]:
+        """A name slot filled from words that name several things (singular "bowl")."""
+        specs = self.fields.get(match.skill.name, {}) if match.skill is not None else {}
+        for slot, said in match.slot_text.items():
+            spec = specs.get(slot)
+            if spec is None or not spec.vocabulary or slot in match.wildcards:
+                continue
+            toks = tokens(said)
+            found = self.linker.find(toks)
+            if len(found) != 1 or found[0].plural:
+                continue
+            names = sorted({e.canonical for e in found[0].entries
+                            if e.key in self.vocab[match.skill.name][slot]})  # type: ignore[union-attr]
+            if len(names) > 1 and not any(n.lower() == found[0].text for n in names):
+                return found[0].text, names
+        return None
+
     # -- one clause ------------------------------------------------------------
     def parse(self, text: str, *, previous: Optional[ClauseParse] = None,
               last_objects: Sequence[str] = ()) -> Optional[ClauseParse]:
@@ -467,7 +484,6 @@ class SemanticParser:
             return self._result(cand, f)
         self._fill_options(specs, toks, quantities, f)
         self._fill_numbers(skill.name, specs, toks, quantities, f)
-        self._apply_level_rule(skill, toks, quantities, f)
         if inherit is not None and inherit.matches:
             for slot, value in inherit.matches[-1].slots.items():
                 if slot not in f.slots and slot in specs:
@@ -475,6 +491,7 @@ class SemanticParser:
                     f.said[slot] = str(value)
         self._fill_time(specs, toks, f)
         self._fill_from_exemplar(specs, f, nearest, toks)
+        self._apply_level_rule(skill, toks, quantities, f)
         self._fill_free_text(skill.name, specs, toks, f, cue)
         self._check_options(specs, f)
         # Every content word must be explained.
@@ -917,12 +934,12 @@ class SemanticParser:
         numbered = bool(find_quantities(toks))
         # Prefer exemplars shaped like the clause (with a number or without).
         ordered = sorted(nearest[:6], key=lambda p: (bool(find_quantities(tokens(p[1].text))) != numbered, -p[0]))
-        for sim, ex in ordered[:3]:
+        for rank, (sim, ex) in enumerate(ordered[:3]):
             applied = False
             for name, value in ex.fixed.items():
                 if name in f.slots or name not in specs:
                     continue
-                if not specs[name].required and sim < 0.7 and ex.weight < 1.0:
+                if not specs[name].required and sim < 0.7 and ex.weight < 1.0 and rank > 0:
                     continue  # a template's optional value ("category") only when it says nearly the same
                 if isinstance(value, str) and days:  # "rain today" said of tomorrow is "rain tomorrow"
                     for d in ("today", "tomorrow"):

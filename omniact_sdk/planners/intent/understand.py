@@ -94,6 +94,13 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
                 out.append(_question(seg.text, alt, matcher, semantic))
                 i += 1
                 continue
+        if isinstance(seg, ClauseMatch) and semantic is not None and not seg.is_report:
+            which = semantic.ambiguous_names(seg)
+            if which:  # a template slot said "the bowl" and the world has two
+                out.append(Understood(seg.text, question=f"In \"{seg.text}\", which {which[0]} do you mean: "
+                                                          f"{', '.join(which[1])}?"))
+                i += 1
+                continue
         if isinstance(seg, ClauseMatch):
             if seg.is_report:
                 out.append(Understood(seg.text, report=True))

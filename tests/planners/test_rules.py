@@ -1,0 +1,100 @@
+"""Standing instructions become rules that change what is done: defaults fill
+what a request leaves open, prohibitions refuse a call whichever planner made
+it (the agent loop's constraint guard), and unreadable sentences change nothing."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+import pytest
+
+from omniact_sdk.actions import CallOutcome, SkillCall, SkillResult, StepFeedback
+from omniact_sdk.planners.rules import ConstraintGuard, compile_rules
+
+pytest.importorskip("numpy")
+
+
+@pytest.fixture(scope="module")
+def parser() -> Any:
+    from omniact_sdk.nlu.encoder import default_encoder
+    from omniact_sdk.planners.intent.semantic import SemanticParser
+    from omniact_sdk.plugins import PluginHost
+
+    from .test_understanding import WORLD
+
+    registry = PluginHost().skills()
+    if registry.find("control_light") is None or registry.find("play_audio") is None:
+        pytest.skip("the iot_mqtt plugin is not installed")
+    return SemanticParser(registry, WORLD, default_encoder())
+
+
+def _call(skill: str, **params: Any) -> SkillCall:
+    return SkillCall(action=skill, parameters=params)
+
+
+def test_a_liked_level_becomes_the_default(parser: Any) -> None:
+    (rule,) = compile_rules(["I like the living room light at 30%"], parser)
+    assert rule.kind == "default" and rule.skill == "control_light"
+    assert rule.when == {"device": "living room light", "action": "on"} and rule.values == {"brightness": 30}
+    guard = ConstraintGuard([rule])
+    filled = guard.check(_call("control_light", device="living room light", action="on"))
+    assert filled.call.parameters["brightness"] == 30 and filled.filled_by == [rule]
+    said = guard.check(_call("control_light", device="living room light", action="on", brightness=80))
+    assert said.call.parameters["brightness"] == 80  # what the request says wins
+    other = guard.check(_call("control_light", device="entrance light", action="on"))
+    assert "brightness" not in other.call.parameters
+
+
+def test_a_prohibition_with_a_time_of_day(parser: Any) -> None:
+    (rule,) = compile_rules(["No music after 22:00"], parser)
+    assert rule.kind == "forbid" and rule.skill == "play_audio" and rule.after == 22 * 60
+    late = ConstraintGuard([rule], clock=lambda: datetime(2026, 12, 15, 23, 5))
+    early = ConstraintGuard([rule], clock=lambda: datetime(2026, 12, 15, 18, 0))
+    music = _call("play_audio", action="play", audio_type="music")
+    verdict = late.check(music)
+    assert verdict.refused_by is rule and "No music after 22:00" in verdict.message
+    assert early.check(music).refused_by is None
+    assert late.check(_call("play_audio", action="stop")).refused_by is None
+
+
+def test_never_refuses_the_matching_call(parser: Any) -> None:
+    (rule,) = compile_rules(["Never turn on the air conditioner"], parser)
+    guard = ConstraintGuard([rule])
+    assert guard.check(_call("control_air_conditioner", action="on")).refused_by is rule
+    assert guard.check(_call("control_air_conditioner", action="off")).refused_by is None
+
+
+def test_sentences_without_a_readable_rule_make_none(parser: Any) -> None:
+    assert compile_rules(["My son can't have gluten", "the cat sleeps in the study", "", "🙂"], parser) == []
+
+
+def test_the_agent_refuses_a_prohibited_call_from_any_planner(make_plugin_host: Any) -> None:
+    from omniact_sdk.agent import Agent
+    from omniact_sdk.memory.events import Preference
+    from omniact_sdk.planners.scripted import ScriptedPlanner
+    from omniact_sdk.plugins import PluginHost
+    from omniact_sdk.runtime import Runtime
+
+    host = PluginHost()
+    if host.skills().find("control_air_conditioner") is None:
+        pytest.skip("the iot_mqtt plugin is not installed")
+    ran: list[SkillCall] = []
+
+    class Recorder:
+        def execute(self, step: Any) -> StepFeedback:
+            ran.extend(b.call for b in step.calls)
+            return StepFeedback(outcomes=[CallOutcome(call=b.call, result=SkillResult.success("ok"))
+                                          for b in step.calls])
+
+    with Runtime(host=host) as runtime:
+        memory = runtime.make_memory(backend="memory")
+        memory.record(Preference(content="Never turn on the air conditioner", category="hard_preference"))
+        planner = ScriptedPlanner(calls=[{"action": "control_air_conditioner", "parameters": {"action": "on"}},
+                                         {"action": "speak", "parameters": {"message": "done"}}])
+        events: list[Any] = []
+        result = Agent(runtime, planner, Recorder(), memory=memory, on_event=events.append).handle("cool it down")
+    assert [c.action for c in ran] == ["speak"]  # the air conditioner never ran
+    refused = result.history[0].outcomes[0].result
+    assert refused.code.value == "REJECTED" and "Never turn on the air conditioner" in refused.message
+    assert any(e.kind == "refused" for e in events)
