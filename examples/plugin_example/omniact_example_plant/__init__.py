@@ -36,6 +36,8 @@ class WaterPlant(Skill):
         "water [the] {plant}",
         "give [the] {plant} {millilitres} (ml|millilitres)[ of water]",
     )
+    # Exemplars for understanding by meaning: <...> marks the free-text value.
+    examples = ("the <fern> looks thirsty", "give the <basil> a drink", "pour some water on the <cactus>")
 
     def execute(self, params: WaterParams, ctx: SkillContext) -> SkillResult:
         cfg = section(ctx.settings, "plants", PlantSettings)

@@ -86,15 +86,34 @@ def vocabulary_for(name: str, prop: Optional[dict[str, Any]] = None) -> tuple[st
 
 
 def resolve_vocabulary(vocabulary: tuple[str, ...], world: "Mapping[str, Any]") -> tuple[str, ...]:
-    """World keys a vocabulary names; ``"light_devices|devices"`` is the first of
-    those keys that the world has (specific names when a plugin publishes them)."""
+    """World keys a vocabulary names. ``"light_devices|devices"`` means the specific
+    list when a plugin publishes it, plus the names of the general list that no
+    sibling list (``*_devices``) classifies: names a deployment file adds stay
+    usable, and a light is never offered the audio player."""
     out: list[str] = []
     for item in vocabulary:
         options = [k.strip() for k in item.split("|") if k.strip()]
-        chosen = next((k for k in options if world.get(k)), options[-1] if options else "")
-        if chosen and chosen not in out:
-            out.append(chosen)
+        present = [k for k in options if world.get(k)]
+        for key in present or options[-1:]:
+            if key not in out:
+                out.append(key)
     return tuple(out)
+
+
+def excluded_names(vocabulary: tuple[str, ...], world: "Mapping[str, Any]") -> dict[str, set[str]]:
+    """For each general key of ``"specific|general"`` items: the names (lower case)
+    a sibling of the specific key classifies, which the general key must not offer."""
+    out: dict[str, set[str]] = {}
+    for item in vocabulary:
+        options = [k.strip() for k in item.split("|") if k.strip()]
+        if len(options) < 2 or not world.get(options[0]) or "_" not in options[0]:
+            continue
+        suffix = options[0].split("_", 1)[1]
+        siblings = [k for k in world if k.endswith("_" + suffix) and k != options[0]]
+        mine = {n.strip().lower() for e in world.get(options[0], []) for n in str(e).split("|")}
+        names = {n.strip().lower() for k in siblings for e in world.get(k, []) for n in str(e).split("|")}
+        out[options[-1]] = names - mine
+    return out
 
 
 def skill_fields(skill: "Skill") -> dict[str, FieldSpec]:

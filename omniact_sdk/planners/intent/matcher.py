@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Optional, Sequence, Un
 
 from ..world import names_of
 from .clauses import Atom, join_atoms
-from .fields import FieldSpec, resolve_vocabulary, skill_fields, vocabulary_for
+from .fields import FieldSpec, excluded_names, resolve_vocabulary, skill_fields, vocabulary_for
 from .text import canonical_template_units, canonical_units
 
 if TYPE_CHECKING:
@@ -200,10 +200,11 @@ class IntentMatcher:
             return TextSlotList.from_tuples([("yes", True), ("true", True), ("on", True), ("no", False),
                                              ("false", False), ("off", False)], allow_template=False)
         pairs = []
+        excluded = excluded_names(tuple(vocab), self.world)
         for key in resolve_vocabulary(tuple(vocab), self.world):
             for entry in self.world.get(key, []):
                 names = names_of(entry)
-                if not names:
+                if not names or names[0].lower() in excluded.get(key, ()):
                     continue
                 for name in names:
                     low = name.lower()

@@ -186,6 +186,8 @@ class IntentPlanner:
         place, explicit = needs_drive(bound.call.parameters, bound.clause, semantic)
         if not place:
             return
+        if plan.items and plan.items[-1].skill.name == drive.name:
+            return  # "go to the living room and check whether the remote is on the sofa": look from there
         last_drive = next((i for i in reversed(plan.items) if i.skill.name == drive.name), None)
         last_act = next((i for i in reversed(plan.items) if ActionType(i.skill.action_type) is ActionType.ACT), None)
         if last_drive is not None and str(last_drive.call.parameters.get(slot, "")).lower() == place.lower():

@@ -155,7 +155,10 @@ def _observation_sentence(item: ItemRecord, known_objects: set[str]) -> str:
 def _tool_sentence(item: ItemRecord) -> str:
     assert item.outcome is not None
     result = item.outcome.result
-    text = _data_text(result.data) or (result.message if result.message else "")
+    data = result.data
+    keyed = any(data.get(k) not in (None, "", [], {}) for k in _TEXT_KEYS)
+    # The tool's own sentence beats a dump of its fields ("Berlin, Germany: 52.52000, 13.40500").
+    text = _data_text(data) if keyed else (result.message or _data_text(data))
     name = label(item.skill.name)
     if not text:
         return f"{name} returned no details."

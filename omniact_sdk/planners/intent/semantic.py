@@ -26,6 +26,7 @@ import hashlib
 import logging
 import os
 import re
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
@@ -33,7 +34,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 from ...nlu.entities import EntityLinker, Mention, names_of, tokens
 from ...nlu.lexicon import DAY_WORDS, DETERMINERS, ENUM_WORDS, FILLERS, SOURCE_PREPS, TARGET_PREPS
 from ...nlu.quantities import Quantity, find_quantities
-from .fields import FieldSpec, resolve_vocabulary, skill_fields
+from .fields import FieldSpec, excluded_names, resolve_vocabulary, skill_fields
 from .matcher import ClauseMatch, split_fixed
 
 if TYPE_CHECKING:
@@ -68,6 +69,7 @@ FREE_TEXT_MARKERS: dict[str, tuple[str, ...]] = {
     "content": ("that", "remember", "note", "mind", "on"),
     "topic": ("to", "on"),
     "track": ("track", "song"),
+    "option_text": ("to", "into", "on"),
 }
 QUESTION_OPENERS = frozenset("is are was were does do did has have where what which how when who whats wheres "
                              "hows".split())
@@ -79,7 +81,7 @@ MASK = "something"
 #: Free-text parameters that take any words; other short ones take only words the
 #: skill itself uses (its examples, templates, description): "music", "tech".
 OPEN_TEXT = frozenset({"query", "message", "content", "title", "location", "timezone", "track", "item", "name",
-                       "entity_id", "tracking_number", "text", "note"})
+                       "entity_id", "tracking_number", "text", "note", "option_text"})
 TIME_SLOTS = frozenset({"start", "end", "day", "date", "when"})
 
 
@@ -144,6 +146,7 @@ class MeaningIndex:
         self._distinctive: dict[str, set[str]] = {}
         self._stems: dict[str, set[str]] = {}
         self._markers: dict[tuple[str, str], tuple[str, ...]] = {}
+        self._cue_only: dict[str, set[str]] = {}
         values: set[str] = set()
         for skill in registry:
             texts: list[Exemplar] = []
@@ -329,6 +332,8 @@ class SemanticParser:
         self.fields = {s.name: skill_fields(s) for s in registry}
         self.vocab = {name: {n: resolve_vocabulary(f.vocabulary, self.world) for n, f in fs.items()}
                       for name, fs in self.fields.items()}
+        self.excluded = {name: {n: excluded_names(f.vocabulary, self.world) for n, f in fs.items()}
+                         for name, fs in self.fields.items()}
         self.located = _pairs(self.world.get("located", []))
         self._vocab_words: Optional[set[str]] = None
         self._by_length: dict[int, list[str]] = {}
@@ -747,8 +752,10 @@ class SemanticParser:
             # Unroled slots ("what to look at") take the most specific kind first: objects before furniture.
             ordered = pending if role else sorted(pending, key=lambda m: min(
                 (vocab.index(e.key) for e in m.entries if e.key in vocab), default=99))
+            excluded = self.excluded[skill][spec.name]
             for m in ordered:
-                entries = [e for e in m.entries if e.key in vocab]
+                entries = [e for e in m.entries if e.key in vocab
+                           and e.canonical.lower() not in excluded.get(e.key, ())]
                 if spec.name == "target_location" and not entries:
                     place = self._place_of(m)
                     if place:
@@ -954,18 +961,14 @@ class SemanticParser:
                 break
 
 
-_CUE_ONLY: dict[tuple[int, str], set[str]] = {}
-
-
 def cue_only(index: MeaningIndex, skill: str) -> set[str]:
     """The skill's own content words: its cue words minus function words and
-    the slot placeholders of template readings."""
-    key = (id(index), skill)
-    words = _CUE_ONLY.get(key)
+    the placeholder of template readings (cached on the index)."""
+    words = index._cue_only.get(skill)
     if words is None:
         words = {w for w in index.cue_words.get(skill, set()) if w not in STOPWORDS and w not in DETERMINERS
                  and w != MASK and not _is_number_word(w)}
-        _CUE_ONLY[key] = words
+        index._cue_only[skill] = words
     return words
 
 
@@ -975,14 +978,16 @@ def parse_has_verb(toks: Sequence[str], index: MeaningIndex, skill: str) -> bool
     return any(t in cue and t not in STOPWORDS and t not in DETERMINERS for t in toks[:2])
 
 
-_PROPS: dict[str, dict[str, Any]] = {}
+_PROPS: "weakref.WeakKeyDictionary[type, dict[str, Any]]" = weakref.WeakKeyDictionary()
 
 
 def _properties(skill: "Skill") -> dict[str, Any]:
-    props = _PROPS.get(skill.name)
+    """The JSON-schema properties of a skill's parameters, cached per parameter model
+    (two registries may hold different skills of one name)."""
+    props = _PROPS.get(skill.Params)
     if props is None:
         props = dict(skill.Params.model_json_schema().get("properties") or {})
-        _PROPS[skill.name] = props
+        _PROPS[skill.Params] = props
     return props
 
 

@@ -82,7 +82,9 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
             # A template wildcard swallows whatever follows ("play {audio_type}" takes "podcast at 35 and
             # dim the lamp"); the schema-aware parse decides instead when it understands the clause.
             alt = semantic.parse(seg.text, previous=previous, last_objects=last_objects)
-            if alt is not None and not alt.problem:
+            if alt is not None and not alt.problem and alt.matches[0].skill is seg.skill and \
+                    not set(seg.slots) - set(alt.matches[0].slots) - {"device"}:
+                # The same skill with at least the template's values: take the schema-aware reading.
                 for m in alt.matches:
                     m.text = seg.text
                 out.append(Understood(seg.text, matches=alt.matches))
@@ -90,7 +92,8 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
                 previous = alt
                 i += 1
                 continue
-            if not semantic.plausible_wildcards(seg):
+            if not semantic.plausible_wildcards(seg) or (alt is not None and alt.skill is seg.skill and
+                                                         alt.problem.startswith(("option:", "ambiguous:"))):
                 out.append(_question(seg.text, alt, matcher, semantic))
                 i += 1
                 continue
