@@ -14,6 +14,7 @@ import re
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, Optional, Sequence, Union
 
+from ...nlu.entities import plural  # noqa: F401  (re-exported: the planner's instance expansion uses it)
 from ..world import names_of
 from .clauses import Atom, join_atoms
 from .fields import FieldSpec, excluded_names, resolve_vocabulary, skill_fields, vocabulary_for
@@ -74,13 +75,6 @@ def parse_value(text: str) -> Any:
     except ValueError:
         return t
 
-
-def plural(word: str) -> str:
-    if re.search(r"(s|x|z|ch|sh)$", word):
-        return word + "es"
-    if re.search(r"[^aeiou]y$", word):
-        return word[:-1] + "ies"
-    return word + "s"
 
 
 @dataclass

@@ -893,7 +893,11 @@ class SemanticParser:
         known = self.index.known_words.get(skill, set())
         for spec in sorted(free, key=lambda s: (s.name not in OPEN_TEXT, 0 if s.name in FREE_TEXT_MARKERS else 1)):
             span: list[int] = []
-            if spec.name not in OPEN_TEXT:
+            pattern = _properties(self.registry.get(skill)).get(spec.name, {}).get("pattern")
+            if pattern and " " not in pattern and "\\s" not in pattern:
+                # A code ("JD014600003828172"): one token that fits the schema's pattern and has a digit.
+                span = [i for i in content if any(c.isdigit() for c in toks[i]) and re.fullmatch(pattern, toks[i])][:1]
+            elif spec.name not in OPEN_TEXT:
                 # A closed slot takes only a value its description names ("white noise", "tech").
                 for value in sorted(_quoted(spec.description), key=len, reverse=True):
                     pos = _phrase_at(toks, tokens(value))
@@ -933,7 +937,10 @@ class SemanticParser:
 
     def _introduced(self, skill: str, name: str, toks: list[str], start: int) -> bool:
         own = cue_only(self.index, skill) | set(self.index.markers(skill, name)) | INFO_VERBS
-        return any(t in own for t in toks[:start])
+        if any(t in own for t in toks[:start]):
+            return True
+        # "what's on my bedtime routine?": a question to a lookup introduces its topic.
+        return bool(toks) and toks[0] in QUESTION_OPENERS and _reads_only(self.registry.get(skill))
 
     def _fill_from_exemplar(self, specs: Mapping[str, FieldSpec], f: _Fill,
                             nearest: list[tuple[float, Exemplar]], toks: list[str]) -> None:

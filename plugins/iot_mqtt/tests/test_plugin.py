@@ -106,6 +106,8 @@ def test_sentences_name_real_fields_and_valid_fixed_values(make_plugin_host, ski
             sample = {"device": "x", "action": "on"} if skill == "control_light" else {}
             if skill == "control_air_conditioner":
                 sample = {"action": "on"}
+            if skill == "set_home_mode":  # a mode call must name its option (the clause's slot does)
+                sample = {"option_text": "x"}
             s.Params(**{**sample, **values})
 
 
