@@ -19,7 +19,8 @@ _CONNECTORS = (
     "finally",
 )
 _SPLIT = re.compile(
-    r"\s*(?:,\s*)?(?<![\w'])(" + "|".join(re.escape(c) for c in _CONNECTORS) + r")(?![\w'])\s*|\s*(?<!\d),(?!\d)\s*"
+    r"\s*(?:,\s*)?(?<![\w'])(" + "|".join(re.escape(c) for c in _CONNECTORS) + r")(?![\w'])\s*"
+    r"|\s*(?<!\d),(?!\d)\s*|\s*,(?=\s)\s*"  # "up to 26, I just ..." splits; "1,000" does not
 )
 _POLITE_PREFIX = re.compile(
     r"^(?:(?:hey|ok|okay|hi)\s+(?:robot|omniact)\s*)?(?:please\s+|can you\s+|could you\s+|would you\s+|"

@@ -212,8 +212,11 @@ class MeaningIndex:
             s = next((x for x in self.registry if x.name == skill), None)
             if s is not None:
                 for raw in s.sentences:
-                    for m in re.finditer(r"(\w+)\]?\s*\{" + re.escape(param) + r"\}", split_fixed(raw)[0]):
+                    template = split_fixed(raw)[0]
+                    for m in re.finditer(r"(\w+)\]?\s*\{" + re.escape(param) + r"\}", template):
                         found.append(m.group(1).lower())
+                    for m in re.finditer(r"\(([^()]*)\)\s*\{" + re.escape(param) + r"\}", template):
+                        found.extend(w.strip().split()[-1].lower() for w in m.group(1).split("|") if w.strip())
                 free = [n for n, f in skill_fields(s).items() if f.kind == "text" and not f.vocabulary]
                 if free == [param] or (param in free and len(free) == 1):
                     for raw in s.examples:
@@ -837,7 +840,8 @@ class SemanticParser:
             elif m.keys & kinds & {"places", "furniture", "containers"} and _locative(toks, m.start) and \
                     _reads_only(self.registry.get(skill)):
                 f.used.update(range(m.start, m.end))  # "is the umbrella *by the front door*": where to look
-            elif not (m.keys & kinds) and all(t in cue for t in toks[m.start:m.end]):
+            elif not (m.keys & kinds) and not any(k.endswith("devices") for k in m.keys) and \
+                    all(t in cue for t in toks[m.start:m.end]):
                 f.used.update(range(m.start, m.end))  # "do I need an *umbrella*": the skill's own word
             else:
                 f.unclaimed.update(range(m.start, m.end))
@@ -1043,8 +1047,9 @@ def _stem(word: str) -> str:
     """A crude English stem, enough for "rainy"/"raining"/"rain" and "scheduled"/"schedule"."""
     for suffix in ("ing", "ed", "es", "y", "s", "d"):
         if len(word) > len(suffix) + 2 and word.endswith(suffix):
-            return word[: -len(suffix)]
-    return word
+            word = word[: -len(suffix)]
+            break
+    return word[:-1] if len(word) > 4 and word.endswith("e") else word
 
 
 def _osa(a: str, b: str) -> int:
