@@ -176,9 +176,12 @@ def bench_understanding(registry: Any, world: dict[str, list[str]], splits: list
         cases = load_cases(path)[:limit]
         for variant, options in (("meaning", {}), ("templates", {"understanding": "templates"})):
             def tick(done: int, total: int) -> None:
-                if progress and (done % 20 == 0 or done == total):
-                    print(f"\r  {split:8} {variant:9} {done}/{total}", end="" if done < total else "\n",
-                          file=sys.stderr, flush=True)
+                if not progress:
+                    return
+                tty = sys.stderr.isatty()
+                if done == total or (tty and done % 10 == 0):  # a log gets one line per pass, a terminal a counter
+                    print(f"{chr(13) if tty else ''}  {split:8} {variant:9} {done}/{total}",
+                          end="\n" if done == total else "", file=sys.stderr, flush=True)
 
             results = evaluate_planner(lambda: IntentPlanner(world=world, **options), cases, registry, world,
                                        progress=tick)
