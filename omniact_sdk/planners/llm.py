@@ -83,6 +83,8 @@ class LLMPlanner:
     def reset(self) -> None:
         self.last_messages = []
         self.last_answers = []
+        self.model_seconds = 0.0
+        self.attempts = 0
 
     def _system(self, context: "PlanningContext") -> str:
         key = id(context.registry), len(context.registry)
@@ -117,6 +119,9 @@ class LLMPlanner:
             try:
                 step = context.registry.validate_step(extract_json(completion.text)).step
             except StepValidationError as exc:
+                if completion.finish_reason == "length":  # say why the JSON is broken, not only that it is
+                    exc = StepValidationError([StepIssue("", "the answer was cut off at the token limit "
+                                                             "(max_tokens); keep the analysis short"), *exc.issues])
                 error = exc
                 messages = messages + [assistant_message(completion.text), user_message(exc.feedback())]
                 continue

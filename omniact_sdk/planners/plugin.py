@@ -1,5 +1,5 @@
 """The built-in planners and model clients, registered through the hook specs
-like any plugin's (``intent``, ``llm``, ``scripted``, ``open_loop``; model
+like any plugin's (``intent``, ``llm``, ``hybrid``, ``scripted``, ``open_loop``; model
 client ``openai``). Imports stay inside the factories so that loading the
 plugin host stays cheap."""
 
@@ -22,6 +22,12 @@ def _llm(**options: Any) -> Any:
     return make_llm_planner(**options)
 
 
+def _hybrid(**options: Any) -> Any:
+    from .hybrid import make_hybrid_planner
+
+    return make_hybrid_planner(**options)
+
+
 def _scripted(**options: Any) -> Any:
     from .scripted import ScriptedPlanner
 
@@ -33,7 +39,8 @@ def _open_loop(**options: Any) -> Any:
 
     inner = options.pop("inner", None)
     if isinstance(inner, dict):  # {"name": "intent", "options": {...}} from a deployment file
-        inner = {"intent": _intent, "llm": _llm}[inner.get("name", "intent")](**inner.get("options", {}))
+        factories = {"intent": _intent, "llm": _llm, "hybrid": _hybrid}
+        inner = factories[inner.get("name", "intent")](**inner.get("options", {}))
     return OpenLoopPlanner(inner, **options)
 
 
@@ -47,6 +54,7 @@ def _openai(**options: Any) -> Any:
 def omniact_register_planners(register: Callable[[str, Callable[..., Any]], None]) -> None:
     register("intent", _intent)
     register("llm", _llm)
+    register("hybrid", _hybrid)
     register("scripted", _scripted)
     register("open_loop", _open_loop)
 

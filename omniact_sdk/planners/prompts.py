@@ -58,9 +58,9 @@ def describe_skill(skill: "Skill") -> str:
 
 
 def example_answer(registry: "SkillRegistry", agent: str) -> dict[str, Any]:
-    first = next(iter(registry), None)
-    action = first.name if first is not None else "speak"
-    action_type = ActionType(first.action_type).value if first is not None else "talk"
+    # Placeholders, not a real skill: small models copy the example's action
+    # (SmolLM2-135M answered the registry's first skill for every request).
+    kinds = ", ".join(sorted({ActionType(s.action_type).value for s in registry})) or "talk"
     return {
         "current_step_analysis": {
             "visual_state": "Brief current visual state",
@@ -71,9 +71,9 @@ def example_answer(registry: "SkillRegistry", agent: str) -> dict[str, Any]:
             "step_number": 1,
             "agent": agent or "robot",
             "location": "current tracked location or unknown",
-            "action": action,
-            "action_type": action_type,
-            "parameters": {},
+            "action": "<the allowed action that does the next part of the request>",
+            "action_type": f"<that action's type: {kinds}>",
+            "parameters": {"<parameter name>": "<value>"},
         },
         "needs_human_input": False,
         "user_question": None,
@@ -133,32 +133,93 @@ def user_prompt(context: "PlanningContext", *, max_history: int = 20) -> str:
     return "\n\n".join(parts)
 
 
-def step_schema(registry: "SkillRegistry") -> dict[str, Any]:
-    """JSON schema of one planner answer, for servers with schema-constrained decoding."""
-    call = {
+#: Keys of the skills' schemas that are ours, not JSON Schema.
+_PRIVATE_KEYS = ("vocabulary", "with_level")
+#: Integer ranges up to this many values become an enum for decoding: llama.cpp's
+#: Python schema converter ignores minimum/maximum, so "brightness": 150 passed it.
+MAX_INT_ENUM = 256
+
+
+def _decodable(node: Any, defs: dict[str, Any]) -> Any:
+    """A copy of a parameters schema for constrained decoding: ``$ref``s inlined
+    (the schema is nested in the answer's, where ``#/$defs/...`` would not
+    resolve), private keys dropped, small integer ranges spelled out as enums,
+    string length bounds left to validation:
+    grammar-based decoders (llama.cpp's) unroll ``maxLength`` into one nested
+    rule per character, which made decoding ten times slower here."""
+    if isinstance(node, list):
+        return [_decodable(n, defs) for n in node]
+    if not isinstance(node, dict):
+        return node
+    ref = node.get("$ref")
+    if isinstance(ref, str) and ref.split("/")[-1] in defs:
+        rest = {k: v for k, v in node.items() if k != "$ref"}
+        return _decodable({**defs[ref.split("/")[-1]], **rest}, defs)
+    low, high = node.get("minimum"), node.get("maximum")
+    if (node.get("type") == "integer" and "enum" not in node and isinstance(low, int) and isinstance(high, int)
+            and 0 <= high - low < MAX_INT_ENUM):
+        node = {**node, "enum": list(range(low, high + 1))}
+    out: dict[str, Any] = {}
+    for key, value in node.items():
+        if key in ("$defs", "definitions", "title") or key in _PRIVATE_KEYS:
+            continue
+        if key == "maxLength":
+            continue
+        if key == "properties" and isinstance(value, dict):
+            out[key] = {name: _decodable(sub, defs) for name, sub in value.items()}
+        else:
+            out[key] = _decodable(value, defs)
+    return out
+
+
+def call_schema(skill: "Skill") -> dict[str, Any]:
+    """JSON schema of one call of ``skill``: its name, its action type and its parameters' schema."""
+    params = skill.parameters_schema()
+    defs = {**params.get("definitions", {}), **params.get("$defs", {})}
+    # "action" first: a decoder that emits keys in schema order then leaves the
+    # union of skills at the first key instead of carrying every branch along.
+    return {
         "type": "object",
         "properties": {
+            "action": {"const": skill.name},
+            "action_type": {"const": ActionType(skill.action_type).value},
+            "parameters": _decodable(params, defs),
             "step_number": {"type": "integer"},
             "agent": {"type": "string"},
             "location": {"type": "string"},
-            "action": {"type": "string", "enum": registry.names() or ["speak"]},
-            "action_type": {"type": "string", "enum": [a.value for a in ActionType]},
-            "parameters": {"type": "object"},
         },
-        "required": ["step_number", "agent", "location", "action", "action_type", "parameters"],
+        "required": ["action", "action_type", "parameters", "step_number", "agent", "location"],
+        "additionalProperties": False,
     }
+
+
+def step_schema(registry: "SkillRegistry") -> dict[str, Any]:
+    """JSON schema of one planner answer, for servers with schema-constrained
+    decoding: a call is one of the registry's skills, with that skill's own
+    parameters schema, so a constrained model cannot name an unknown skill,
+    pair it with the wrong action type or invent a parameter."""
+    skills = list(registry)
+    if skills:
+        call: dict[str, Any] = {"anyOf": [call_schema(s) for s in skills]}
+    else:
+        call = {"type": "object", "properties": {"action": {"type": "string"}, "parameters": {"type": "object"}},
+                "required": ["action", "parameters"]}
     analysis = {
         "type": "object",
-        "properties": {k: {"type": "string"} for k in ("visual_state", "task_progress", "next_action_reasoning")},
+        "properties": {k: {"type": "string"}
+                       for k in ("visual_state", "task_progress", "next_action_reasoning")},
         "required": ["visual_state", "task_progress", "next_action_reasoning"],
+        "additionalProperties": False,
     }
     return {
         "type": "object",
         "properties": {
             "current_step_analysis": analysis,
-            "next_step": {"anyOf": [call, {"type": "array", "items": call, "minItems": 1}, {"type": "null"}]},
+            "next_step": {"anyOf": [call, {"type": "array", "items": call, "minItems": 1, "maxItems": 8},
+                                    {"type": "null"}]},
             "needs_human_input": {"type": "boolean"},
             "user_question": {"anyOf": [{"type": "string"}, {"type": "null"}]},
         },
         "required": ["current_step_analysis", "next_step", "needs_human_input", "user_question"],
+        "additionalProperties": False,
     }

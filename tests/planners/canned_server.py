@@ -3,7 +3,7 @@ process on loopback. It answers from a script of canned replies that the test
 posts to ``/_script``; it records every request (``GET /_requests``).
 
 Each scripted reply: ``{"content": str, "status": 200, "delay": 0.0,
-"usage": {...}, "headers": {...}}``. When the script is empty it answers the
+"usage": {...}, "headers": {...}, "finish_reason": "stop"}``. When the script is empty it answers the
 ``default`` reply (or HTTP 500 if there is none). Usage: ``python
 canned_server.py`` prints ``PORT <n>`` once listening.
 """
@@ -84,7 +84,7 @@ class Handler(BaseHTTPRequestHandler):
             return
         self._send(200, {
             "id": "chatcmpl-canned", "object": "chat.completion", "model": body.get("model", "canned"),
-            "choices": [{"index": 0, "finish_reason": "stop",
+            "choices": [{"index": 0, "finish_reason": reply.get("finish_reason", "stop"),
                          "message": {"role": "assistant", "content": reply["content"]}}],
             "usage": usage,
         }, reply.get("headers"))

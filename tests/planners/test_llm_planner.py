@@ -56,7 +56,32 @@ def test_valid_step(server: Any, registry: Any) -> None:
     assert "- get_observation(target) [sense]" in system
     assert "User request: Pick up the pillbox" in user and "Known names:" in user
     schema = body["response_format"]["schema"]
-    assert "pick_and_place" in schema["properties"]["next_step"]["anyOf"][0]["properties"]["action"]["enum"]
+    variants = schema["properties"]["next_step"]["anyOf"][0]["anyOf"]  # one per skill, with its parameters
+    pick = next(v for v in variants if v["properties"]["action"] == {"const": "pick_and_place"})
+    assert pick["properties"]["action_type"] == {"const": "act"}
+    assert set(pick["properties"]["parameters"]["properties"]) == {"item_name", "source", "target"}
+    assert len(variants) == len(registry)
+
+
+def test_answer_schema_accepts_valid_answers_and_rejects_invented_ones(registry: Any) -> None:
+    import jsonschema
+
+    from omniact_sdk.planners import prompts
+    from omniact_sdk.plugins import PluginHost
+
+    schema = prompts.step_schema(registry)
+    jsonschema.validate(GOOD, schema)
+    jsonschema.validate(dict(GOOD, next_step=None, needs_human_input=True, user_question="Which basket?"), schema)
+    light = {"step_number": 1, "agent": "", "location": "", "action": "control_light", "action_type": "tool",
+             "parameters": {"device": "entrance light", "action": "on", "brightness": None}}
+    jsonschema.validate(dict(GOOD, next_step=[light, GOOD["next_step"]]), schema)
+    for bad in (dict(GOOD["next_step"], action="fly"), dict(GOOD["next_step"], action_type="tool"),
+                dict(GOOD["next_step"], parameters={"item": "pillbox", "source": "tray", "target": "basket"})):
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(dict(GOOD, next_step=bad), schema)
+    # every skill of the full deployment: refs inlined (the schema nests), no private keys, no length bounds
+    text = json.dumps(prompts.step_schema(PluginHost().skills()))
+    assert "$ref" not in text and "vocabulary" not in text and "maxLength" not in text
 
 
 def test_invalid_answer_is_sent_back_and_repaired(server: Any, registry: Any) -> None:
@@ -83,6 +108,14 @@ def test_not_json_then_wrong_parameter_then_valid(server: Any, registry: Any) ->
     texts = [r["body"]["messages"][-1]["content"] for r in server.requests()[1:]]
     assert "not a JSON object" in texts[0]
     assert "next_step.parameters.target: required parameter is missing" in texts[1]
+
+
+def test_answer_cut_off_at_the_token_limit_is_named(server: Any, registry: Any) -> None:
+    server.script({"content": json.dumps(GOOD)[:90], "finish_reason": "length"}, {"content": json.dumps(GOOD)})
+    planner = _planner(server, max_repairs=1)
+    assert planner.next_step(_ctx(registry)).calls[0].action == "pick_and_place"
+    feedback = server.requests()[1]["body"]["messages"][-1]["content"]
+    assert "cut off at the token limit (max_tokens)" in feedback and "not a JSON object" in feedback
 
 
 def test_invalid_forever_is_a_clear_error(server: Any, registry: Any) -> None:
