@@ -31,16 +31,18 @@ _FENCE = re.compile(r"^```(?:json)?\s*|\s*```$", re.IGNORECASE)
 
 
 def extract_json(text: str) -> Any:
-    """The JSON object in a model answer, tolerating code fences and prose around it."""
+    """The JSON object in a model answer, tolerating code fences and prose around it,
+    and raw control characters inside strings: llama-cpp-python's JSON grammar
+    lets a constrained model write a raw newline into a string."""
     cleaned = _FENCE.sub("", text.strip())
     try:
-        return json.loads(cleaned)
+        return json.loads(cleaned, strict=False)
     except ValueError:
         pass
     start, end = cleaned.find("{"), cleaned.rfind("}")
     if start != -1 and end > start:
         try:
-            return json.loads(cleaned[start:end + 1])
+            return json.loads(cleaned[start:end + 1], strict=False)
         except ValueError:
             pass
     shown = text.strip()[:120] or "(empty answer)"

@@ -193,3 +193,13 @@ def test_factory_splits_client_and_planner_options(server: Any) -> None:
 def test_extract_json_tolerates_prose_and_fences() -> None:
     assert extract_json('noise {"a": 1} trailing') == {"a": 1}
     assert extract_json('```json\n{"a": 2}\n```') == {"a": 2}
+    # llama-cpp-python's grammar lets a raw newline into a string (SmolLM2 wrote one)
+    assert extract_json('{"a": "line one\nline two\ttab"}') == {"a": "line one\nline two\ttab"}
+
+
+def test_raw_newline_in_a_constrained_answer_is_accepted(server: Any, registry: Any) -> None:
+    text = json.dumps(GOOD).replace('"nothing done"', '"nothing\ndone"')
+    assert "nothing\ndone" in text  # a raw newline, as llama.cpp's server sends it
+    server.script({"content": text})
+    planner = _planner(server, max_repairs=0)
+    assert planner.next_step(_ctx(registry)).calls[0].action == "pick_and_place"
