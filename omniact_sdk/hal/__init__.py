@@ -2,7 +2,7 @@
 MobileBase and Camera interfaces. Safety limits are enforced here, before a
 command reaches a driver, so no planner output is trusted with them."""
 
-from .arm import Arm, ArmConfig, ArmLimits, ArmState
+from .arm import Arm, ArmConfig, ArmLimits, ArmState, JointCommand, LinearCommand
 from .camera import Camera, CameraConfig, Frame
 from .device import (
     Device,
@@ -17,7 +17,7 @@ from .device import (
     readable,
 )
 from .geometry import Box, Pose, Pose2D
-from .gripper import Gripper, GripperConfig, GripperState
+from .gripper import Gripper, GripperCommand, GripperConfig, GripperState
 from .mobile_base import BaseState, MobileBase, MobileBaseConfig, NavStatus
 
 __all__ = [
@@ -27,7 +27,8 @@ __all__ = [
     "Device", "DeviceConfig", "DeviceError", "DeviceNotConnectedError", "DeviceStateError",
     "DeviceTimeoutError",
     "Frame",
-    "Gripper", "GripperConfig", "GripperState",
+    "Gripper", "GripperCommand", "GripperConfig", "GripperState",
+    "JointCommand", "LinearCommand",
     "LifecycleState",
     "MobileBase", "MobileBaseConfig",
     "NavStatus",

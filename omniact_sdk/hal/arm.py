@@ -7,9 +7,9 @@ import time
 from abc import abstractmethod
 from typing import Any, ClassVar, Optional, Sequence
 
-from pydantic import BaseModel, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from .device import Device, DeviceConfig, DeviceTimeoutError, LifecycleState, SafetyLimitError, command, readable
+from .device import Device, DeviceConfig, DeviceTimeoutError, SafetyLimitError, command, readable
 from .geometry import Box, Pose
 
 
@@ -23,6 +23,10 @@ class ArmLimits(BaseModel):
     max_tcp_speed: float = Field(default=0.25, gt=0, description="m/s")
     joint_limits: Optional[tuple[tuple[float, float], ...]] = Field(
         default=None, description="(min, max) in rad for each joint; None: the driver's own"
+    )
+    max_joint_step: Optional[float] = Field(
+        default=None, gt=0, description="rad: a joint target further than this from the current "
+        "position is clipped to it (LeRobot's max_relative_target); None: no clipping"
     )
 
     @model_validator(mode="after")
@@ -39,6 +43,25 @@ class ArmConfig(DeviceConfig):
     default_tcp_speed: float = Field(default=0.1, gt=0)
 
 
+class JointCommand(BaseModel):
+    """A joint move as sent to the driver: targets after clipping, speed after defaults."""
+
+    model_config = ConfigDict(frozen=True)
+
+    joints: tuple[float, ...]
+    speed: float
+    clipped: bool = False  # True when max_joint_step shortened the move
+
+
+class LinearCommand(BaseModel):
+    """A Cartesian move as sent to the driver."""
+
+    model_config = ConfigDict(frozen=True)
+
+    pose: Pose
+    speed: float
+
+
 class ArmState(BaseModel):
     joints: tuple[float, ...]
     tcp_pose: Pose
@@ -50,18 +73,24 @@ class Arm(Device):
     """A serial manipulator. Drivers implement the ``_do_*`` methods.
 
     Moves block until done when ``wait`` is true; :meth:`stop` may be called
-    from any thread and in any state, and a blocked move then returns.
+    from any thread and in any state, and a blocked move then returns. Every
+    move returns what was actually sent (after clipping), as LeRobot's
+    ``send_action`` does. A driver declares its ``joint_names``; the number of
+    joints follows from them.
     """
 
     kind: ClassVar[str] = "arm"
     Config: ClassVar[type[DeviceConfig]] = ArmConfig
-    joint_names: ClassVar[tuple[str, ...]] = (
-        "shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3",
-    )
-    # The driver's own joint range, used when the config sets none.
-    native_joint_limits: ClassVar[tuple[tuple[float, float], ...]] = ((-2 * math.pi, 2 * math.pi),) * 6
+    joint_names: ClassVar[tuple[str, ...]] = ()
+    # The driver's own joint range, used when the config sets none; None: one turn each way per joint.
+    native_joint_limits: ClassVar[Optional[tuple[tuple[float, float], ...]]] = None
 
     config: ArmConfig
+
+    def __init__(self, config: Any = None, *, name: str = "") -> None:
+        if not self.joint_names:
+            raise TypeError(f"{type(self).__name__}: an Arm driver must declare joint_names")
+        super().__init__(config, name=name)
 
     @property
     def dof(self) -> int:
@@ -73,7 +102,8 @@ class Arm(Device):
 
     @property
     def joint_limits(self) -> tuple[tuple[float, float], ...]:
-        return self.config.limits.joint_limits or self.native_joint_limits
+        return (self.config.limits.joint_limits or self.native_joint_limits
+                or ((-2 * math.pi, 2 * math.pi),) * self.dof)
 
     # -- checks ------------------------------------------------------------
     def _check_speed(self, speed: Optional[float], default: float, limit: float, unit: str) -> float:
@@ -104,26 +134,38 @@ class Arm(Device):
         return q
 
     # -- commands ----------------------------------------------------------
+    def clip_joints(self, joints: tuple[float, ...]) -> tuple[tuple[float, ...], bool]:
+        """``joints`` limited to ``max_joint_step`` from where the arm is now."""
+        step = self.config.limits.max_joint_step
+        if step is None:
+            return joints, False
+        now = self._do_state().joints
+        out = tuple(max(c - step, min(c + step, t)) for c, t in zip(now, joints))
+        return out, out != joints
+
     @command
-    def move_joints(self, joints: Sequence[float], *, speed: Optional[float] = None, wait: bool = True) -> None:
-        """Move to joint positions (rad) at ``speed`` rad/s."""
+    def move_joints(self, joints: Sequence[float], *, speed: Optional[float] = None,
+                    wait: bool = True) -> JointCommand:
+        """Move to joint positions (rad) at ``speed`` rad/s; returns the move as sent."""
         q = self.check_joints(joints)
         cfg = self.config
         v = self._check_speed(speed, cfg.default_joint_speed, cfg.limits.max_joint_speed, "rad/s")
-        self._do_move_joints(q, v, wait)
+        q, clipped = self.clip_joints(q)
+        sent = self._do_move_joints(q, v, wait)
+        return JointCommand(joints=tuple(sent) if sent is not None else q, speed=v, clipped=clipped)
 
     @command
-    def move_linear(self, pose: Pose, *, speed: Optional[float] = None, wait: bool = True) -> None:
-        """Move the tool in a straight line to ``pose`` at ``speed`` m/s."""
+    def move_linear(self, pose: Pose, *, speed: Optional[float] = None, wait: bool = True) -> LinearCommand:
+        """Move the tool in a straight line to ``pose`` at ``speed`` m/s; returns the move as sent."""
         self.check_pose(pose)
         cfg = self.config
         v = self._check_speed(speed, cfg.default_tcp_speed, cfg.limits.max_tcp_speed, "m/s")
-        self._do_move_linear(pose, v, wait)
+        sent = self._do_move_linear(pose, v, wait)
+        return LinearCommand(pose=sent if sent is not None else pose, speed=v)
 
     def stop(self) -> None:
         """Halt motion now. Allowed in every state; a no-op when not connected."""
-        if self.state in (LifecycleState.ACTIVE, LifecycleState.INACTIVE):
-            self._do_stop()
+        self._halt(self._do_stop)
 
     @readable
     def get_state(self) -> ArmState:
@@ -143,11 +185,14 @@ class Arm(Device):
         return None
 
     # -- driver ------------------------------------------------------------
+    # The move methods may return the target actually sent when the driver
+    # changes it (quantisation); None means "as given".
     @abstractmethod
-    def _do_move_joints(self, joints: tuple[float, ...], speed: float, wait: bool) -> None: ...
+    def _do_move_joints(self, joints: tuple[float, ...], speed: float,
+                        wait: bool) -> Optional[tuple[float, ...]]: ...
 
     @abstractmethod
-    def _do_move_linear(self, pose: Pose, speed: float, wait: bool) -> None: ...
+    def _do_move_linear(self, pose: Pose, speed: float, wait: bool) -> Optional[Pose]: ...
 
     @abstractmethod
     def _do_stop(self) -> None: ...

@@ -9,7 +9,7 @@ from typing import Any, ClassVar, Optional
 
 from pydantic import BaseModel, Field, model_validator
 
-from .device import Device, DeviceConfig, DeviceTimeoutError, LifecycleState, SafetyLimitError, command, readable
+from .device import Device, DeviceConfig, DeviceTimeoutError, SafetyLimitError, command, readable
 from .geometry import Pose2D
 
 
@@ -97,8 +97,7 @@ class MobileBase(Device):
 
     def cancel(self) -> None:
         """Stop the current goal. Allowed in every state."""
-        if self.state in (LifecycleState.ACTIVE, LifecycleState.INACTIVE):
-            self._do_cancel()
+        self._halt(self._do_cancel)
 
     stop = cancel
 

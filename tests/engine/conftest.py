@@ -1,10 +1,9 @@
-"""Fixtures for executor tests: an arm that moves in a background thread and a
-camera whose picture follows it (real HAL subclasses, no simulator), plus
-skills and monitors with known behaviour."""
+"""Fixtures for executor tests: the core's mock arm (moves in a background
+thread) and a camera whose picture follows it (real HAL subclasses, no
+simulator), plus skills and monitors with known behaviour."""
 
 from __future__ import annotations
 
-import threading
 import time
 from typing import Any, Callable, Optional
 
@@ -12,59 +11,17 @@ import pytest
 from pydantic import Field
 
 from omniact_sdk.actions import ActionType, Domain, ResultCode, SkillResult
-from omniact_sdk.hal import Arm, ArmState, Camera, Frame, Pose
+from omniact_sdk.hal import Camera, Frame
 from omniact_sdk.monitors.base import Anomaly, Monitor, Verification, WatchSession, WatchTask
 from omniact_sdk.monitors.verdict import Verdict
 from omniact_sdk.skills import Skill, SkillContext, SkillParams, SkillRegistry
-
-
-class SlideArm(Arm):
-    """Joint 0 slides toward its target at 1 rad/s in a thread; ``stop`` freezes it."""
-
-    def __init__(self, **kw: Any) -> None:
-        super().__init__(**kw)
-        self.q = [0.0] * 6
-        self.target: Optional[float] = None
-        self.stops = 0
-        self._lock = threading.Lock()
-        self._thread: Optional[threading.Thread] = None
-
-    def _do_move_joints(self, joints: tuple[float, ...], speed: float, wait: bool) -> None:
-        with self._lock:
-            self.target = joints[0]
-        if self._thread is None or not self._thread.is_alive():
-            self._thread = threading.Thread(target=self._run, daemon=True)
-            self._thread.start()
-
-    def _run(self) -> None:
-        while True:
-            with self._lock:
-                if self.target is None:
-                    return
-                step = max(-0.01, min(0.01, self.target - self.q[0]))
-                self.q[0] += step
-                if abs(self.target - self.q[0]) < 1e-9:
-                    self.target = None
-            time.sleep(0.01)
-
-    def _do_move_linear(self, pose: Pose, speed: float, wait: bool) -> None:
-        raise NotImplementedError
-
-    def _do_stop(self) -> None:
-        with self._lock:
-            self.target = None
-            self.stops += 1
-
-    def _do_state(self) -> ArmState:
-        with self._lock:
-            return ArmState(joints=tuple(self.q), tcp_pose=Pose(x=0.0, y=0.0, z=0.5), moving=self.target is not None,
-                            timestamp=time.monotonic())
+from omniact_sdk.testing.mock_hal import MockArm, MockArmConfig
 
 
 class ArmCamera(Camera):
     """A 32x24 picture whose brightness follows the arm's joint 0."""
 
-    def __init__(self, arm: SlideArm, **kw: Any) -> None:
+    def __init__(self, arm: MockArm, **kw: Any) -> None:
         super().__init__(**kw)
         self.arm = arm
         self.seq = 0
@@ -76,7 +33,7 @@ class ArmCamera(Camera):
         if self.broken:
             raise ConnectionError("camera unplugged")
         self.seq += 1
-        level = int(min(255, abs(self.arm.q[0]) * 100))
+        level = int(min(255, abs(self.arm.joints[0]) * 100))
         return Frame(image=np.full((24, 32, 3), level, dtype=np.uint8), timestamp=time.monotonic(),
                      camera=self.name, seq=self.seq)
 
@@ -96,7 +53,7 @@ class Move(Skill):
     Params = MoveParams
 
     def execute(self, params: MoveParams, ctx: SkillContext) -> SkillResult:
-        arm = ctx.device("arm", SlideArm)
+        arm = ctx.device("arm", MockArm)
         arm.move_joints([params.to, 0, 0, 0, 0, 0], wait=False)
         while abs(arm.get_state().joints[0] - params.to) > 1e-6:
             if params.obey_cancel and ctx.cancel.cancelled:
@@ -162,7 +119,7 @@ class ScriptedMonitor(Monitor):
 
 @pytest.fixture
 def rig() -> Any:
-    arm = SlideArm(name="arm")
+    arm = MockArm(MockArmConfig(default_joint_speed=1.0), name="arm")  # joint 0 slides at 1 rad/s
     cam = ArmCamera(arm, name="cam")
     for d in (arm, cam):
         d.configure()

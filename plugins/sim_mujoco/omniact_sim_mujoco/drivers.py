@@ -38,7 +38,7 @@ from omniact_sdk.hal import (
     SafetyLimitError,
 )
 
-from .mjcf_ur5e import JOINT_LIMITS
+from .mjcf_ur5e import JOINT_LIMITS, JOINTS
 from .registry import SceneKind, WorldRegistry, default_registry
 
 if TYPE_CHECKING:
@@ -114,6 +114,7 @@ class SimArm(_WorldUser, Arm):
 
     Config = SimArmConfig
     config: SimArmConfig
+    joint_names = JOINTS
     native_joint_limits = JOINT_LIMITS
 
     def _on_configure(self) -> None:
@@ -188,14 +189,13 @@ class SimGripper(_WorldUser, Gripper):
     def _on_cleanup(self) -> None:
         self._detach()
 
-    def _do_move(self, width: float, force: float, wait: bool) -> GripperState:
+    def _do_move(self, width: float, force: float, wait: bool) -> None:
         w = self.world
         w.gripper.command(width, force)
         if wait:
             w.run_until(lambda: not w.gripper.ctl.active)
         else:
             w.wake()
-        return self._do_state()
 
     def _do_stop(self) -> None:
         if self._world is None:

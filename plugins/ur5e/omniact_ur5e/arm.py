@@ -20,6 +20,8 @@ from .kinematics import forward_kinematics
 from .net import connect, rtde_handshake
 
 RTDE_PORT = 30004
+# Universal Robots' names, base to tool.
+JOINT_NAMES = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 
 
 class UR5eConfig(ArmConfig):
@@ -36,6 +38,7 @@ class UR5eArm(Arm):
 
     kind: ClassVar[str] = "arm"
     Config: ClassVar[type[DeviceConfig]] = UR5eConfig
+    joint_names: ClassVar[tuple[str, ...]] = JOINT_NAMES
     # UR5e: every joint turns +-360 degrees.
     native_joint_limits: ClassVar[tuple[tuple[float, float], ...]] = ((-2 * math.pi, 2 * math.pi),) * 6
     config: UR5eConfig

@@ -12,7 +12,9 @@ from typing import Any, ClassVar
 
 from pydantic import Field
 
-from omniact_sdk.hal import DeviceConfig, DeviceNotConnectedError, DeviceTimeoutError, Gripper, GripperConfig, GripperState
+from omniact_sdk.hal import (
+    DeviceConfig, DeviceNotConnectedError, DeviceTimeoutError, Gripper, GripperCommand, GripperConfig, GripperState,
+)
 
 URCAP_PORT = 63352
 
@@ -113,17 +115,20 @@ class Robotiq2F85(Gripper):
         cfg = self.config
         return max(0, min(255, round((force - cfg.min_force) / (cfg.max_force - cfg.min_force) * 255)))
 
-    def _do_move(self, width: float, force: float, wait: bool) -> GripperState:
+    def _do_move(self, width: float, force: float, wait: bool) -> GripperCommand:
         assert self._io is not None
-        target = self._to_pos(width)
-        self._io.set(POS=target, SPE=self.config.speed, FOR=self._to_force(force), GTO=1)
+        target, grip = self._to_pos(width), self._to_force(force)
+        self._io.set(POS=target, SPE=self.config.speed, FOR=grip, GTO=1)
         if wait:
             end = time.monotonic() + self.config.move_timeout
             while self._io.get("OBJ") == 0:  # 0: fingers moving
                 if time.monotonic() > end:
                     raise DeviceTimeoutError(f"{self.name}: fingers still moving after {self.config.move_timeout} s")
                 time.sleep(0.01)
-        return self._do_state()
+        # What the registers can express: 256 steps of width and of force.
+        cfg = self.config
+        return GripperCommand(width=self._to_width(target),
+                              force=cfg.min_force + grip / 255.0 * (cfg.max_force - cfg.min_force))
 
     def _do_stop(self) -> None:
         if self._io is not None:

@@ -102,7 +102,9 @@ def test_grasp_detects_object():
     try:
         with Robotiq2F85(Robotiq2F85Config(host="127.0.0.1", port=server.port)) as g:
             g.open()
-            state = g.close(force=100)
+            sent = g.close(force=100)
+            assert sent.width == 0.0 and sent.force == pytest.approx(100, abs=1.0)  # as quantised on the wire
+            state = g.get_state()
             assert state.holding is True
             assert 0.0 < state.width < g.config.max_width
     finally:
