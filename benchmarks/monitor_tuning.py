@@ -49,7 +49,7 @@ def record(trial: Any, out: Path) -> dict[str, Any]:
     from omniact_sdk.skills import SkillContext
     from omniact_sim_mujoco.expert import resolve_item
     from omniact_sim_mujoco.perturb import Perturbation
-    from omniact_sim_mujoco.skills import PickAndPlaceParams
+    from omniact_sdk.physical import PickAndPlaceParams
     from omniact_sim_mujoco.tabletop import container_of
     from omniact_sim_mujoco.world import SimWorld
 

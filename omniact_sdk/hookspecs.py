@@ -25,6 +25,7 @@ import pluggy
 
 if TYPE_CHECKING:
     from .hal.device import Device
+    from .physical.strategies import SkillStrategy
     from .runtime import Runtime
     from .skills import Skill
 
@@ -37,6 +38,8 @@ RegisterSkill = Callable[["Skill"], None]
 RegisterDriver = Callable[[str, "type[Device] | str"], None]
 #: ``register(name, factory)``: ``factory(**options)`` builds the component.
 RegisterFactory = Callable[[str, Callable[..., Any]], None]
+#: ``register(strategy)``: a :class:`~omniact_sdk.physical.strategies.SkillStrategy` instance.
+RegisterStrategy = Callable[["SkillStrategy"], None]
 
 
 # -- action space ------------------------------------------------------------
@@ -51,6 +54,39 @@ def omniact_register_skills(register: RegisterSkill) -> None:
         and ``aliases`` must be unique across all plugins.
 
     Since 0.1.
+    """
+
+
+@_hookspec
+def omniact_register_skill_strategies(register: RegisterStrategy) -> None:
+    """Contribute strategies that run the physical skills on given devices.
+
+    :param register: call ``register(strategy)`` with an instance of a
+        :class:`~omniact_sdk.physical.strategies.GraspStrategy` (runs
+        ``pick_and_place`` on an Arm + Gripper),
+        :class:`~omniact_sdk.physical.strategies.NavigationStrategy`
+        (``navigate_to`` on a MobileBase) or
+        :class:`~omniact_sdk.physical.strategies.ObservationStrategy`
+        (``get_observation`` on Cameras). Names are unique per skill. For each
+        call the skill uses the strategy named in ``[settings.skills]``, else
+        the last registered one whose ``accepts(devices)`` is true: a plugin's
+        strategy wins over the core's generic one.
+
+    Since 0.2.
+    """
+
+
+@_hookspec
+def omniact_register_detectors(register: RegisterFactory) -> None:
+    """Contribute object detectors for the camera-based strategies.
+
+    :param register: call ``register(name, factory)``; ``factory(**options)``
+        (or a ``"package.module:Name"`` reference to it) returns a
+        :class:`~omniact_sdk.physical.detection.Detector`. A deployment picks
+        one with ``[settings.skills] detector`` and ``detector_options``
+        (``color`` is built in).
+
+    Since 0.2.
     """
 
 

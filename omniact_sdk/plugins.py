@@ -40,7 +40,7 @@ hookimpl = pluggy.HookimplMarker("omniact")
 log = logging.getLogger("omniact.plugins")
 
 _BUILTINS = ("omniact_sdk.builtin", "omniact_sdk.memory.plugin", "omniact_sdk.planners.plugin",
-             "omniact_sdk.monitors.plugin")
+             "omniact_sdk.monitors.plugin", "omniact_sdk.physical.plugin")
 
 
 def _truthy(value: Optional[str]) -> bool:
@@ -245,6 +245,32 @@ class PluginHost:
     def model_clients(self) -> dict[str, Callable[..., Any]]:
         return self._stable("omniact_register_model_clients", "model client")
 
+    def detectors(self) -> dict[str, Callable[..., Any]]:
+        return self._stable("omniact_register_detectors", "detector")
+
+    def skill_strategies(self) -> list[Any]:
+        """Every physical-skill strategy, in registration order (built-ins first)."""
+        while True:
+            failed_before = self._failed_count()
+            out: list[Any] = []
+            seen: dict[tuple[str, str], str] = {}
+
+            def add(owner: str, strategy: Any) -> None:
+                from .physical.strategies import SkillStrategy
+
+                if not isinstance(strategy, SkillStrategy):
+                    raise TypeError(f"a skill strategy must be a SkillStrategy instance, got {strategy!r}")
+                key = (strategy.skill, strategy.name)
+                if key in seen:
+                    raise DuplicateNameError(f"{strategy.skill} strategy {strategy.name!r} from {owner} is "
+                                             f"already registered by {seen[key]}")
+                seen[key] = owner
+                out.append(strategy)
+
+            self._call_register_hook("omniact_register_skill_strategies", add)
+            if self._failed_count() == failed_before:
+                return out
+
     def _stable(self, hook_name: str, kind: str) -> dict[str, Callable[..., Any]]:
         while True:
             failed_before = self._failed_count()
@@ -263,10 +289,14 @@ class PluginHost:
             "memory_backends": "omniact_register_memory_backends",
             "planners": "omniact_register_planners",
             "model_clients": "omniact_register_model_clients",
+            "skill_strategies": "omniact_register_skill_strategies",
+            "detectors": "omniact_register_detectors",
         }
         for kind, hook_name in kinds.items():
             def note(owner: str, item: Any, *rest: Any, _kind: str = kind) -> None:
                 label = item if isinstance(item, str) else getattr(item, "name", repr(item))
+                if _kind == "skill_strategies":
+                    label = f"{getattr(item, 'skill', '?')}:{label}"
                 rec = self._records.get(owner)
                 if rec is not None:
                     rec.provides.setdefault(_kind, []).append(label)

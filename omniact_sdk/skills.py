@@ -153,6 +153,9 @@ class Skill(ABC):
     #: parameter ("climate_devices"): naming one of them in a request is about this skill.
     controls: ClassVar[str] = ""
     agent: ClassVar[str] = ""
+    #: HAL interfaces (``Arm``, ``Gripper``, ...) the deployment must have a device
+    #: of for this skill to be offered; () for skills that need no hardware.
+    requires: ClassVar[tuple[type, ...]] = ()
 
     @abstractmethod
     def execute(self, params: Any, ctx: SkillContext) -> SkillResult:

@@ -1,4 +1,8 @@
-"""``omniact skills``: the whole action space with each skill's strict JSON schema."""
+"""``omniact skills``: the whole action space with each skill's strict JSON schema.
+
+With a deployment that names devices, a skill that needs hardware the devices
+do not provide (``pick_and_place`` without an arm and a gripper) is left out;
+nothing is connected to find that out."""
 
 from __future__ import annotations
 
@@ -17,10 +21,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..availability import device_types, missing_devices
     from ..config import load_deployment
+    from ..skills import SkillRegistry
 
-    host = load_deployment(args.config).plugin_host()
+    deployment = load_deployment(args.config)
+    host = deployment.plugin_host()
     registry = host.skills()
+    left_out: dict[str, list[str]] = {}
+    if deployment.devices:
+        types = list(device_types(deployment, host).values())
+        left_out = {s.name: missing_devices(s, types) for s in registry if missing_devices(s, types)}
+        if left_out:
+            offered = SkillRegistry()
+            for s in registry:
+                if s.name not in left_out:
+                    offered.register(s, owner=registry.owner(s.name))
+            registry = offered
     if args.json:
         if args.openai:
             print_json(registry.openai_tools())
@@ -35,6 +52,9 @@ def run(args: argparse.Namespace) -> int:
                      registry.owner(s.name), ", ".join(params) or "-",
                      (s.summary().splitlines() or [""])[0][:70]])
     print_table(rows, ["SKILL", "TYPE", "DOMAIN", "PLUGIN", "PARAMETERS", "DESCRIPTION"])
+    if left_out:
+        print("\nnot offered by this deployment's devices: "
+              + "; ".join(f"{name} (needs {', '.join(need)})" for name, need in sorted(left_out.items())))
     failed = [r for r in host.records() if r.status == "failed"]
     if failed:
         print(f"\n{len(failed)} plugin(s) failed to load; see `omniact plugins`: "

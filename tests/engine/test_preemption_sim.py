@@ -21,7 +21,7 @@ def sim() -> Iterator[dict[str, Any]]:
 
     from omniact_sdk.bench._monitor_sim import open_loop_pick_and_place, scene_calibration, sim_rig
     from omniact_sdk.skills import SkillRegistry
-    from omniact_sim_mujoco.skills import PickAndPlace
+    from omniact_sdk.physical import PickAndPlace
 
     world = SimWorld.tabletop(3, realtime_factor=1.0)
     devices = sim_rig(world)

@@ -73,3 +73,21 @@ def test_bad_url_is_rejected_early():
 
 def test_plugin_registers_driver(make_plugin_host):
     assert "keenon.base" in make_plugin_host("keenon").drivers()
+
+
+def test_navigate_to_runs_on_the_keenon_base_through_the_core_strategy(bridge, make_plugin_host):
+    """The same navigate_to as in the simulator, by configuration alone."""
+    from omniact_sdk.actions import ResultCode
+    from omniact_sdk.physical import NavigateTo, StrategyBook
+    from omniact_sdk.physical.strategies import STRATEGY_BOOK
+    from omniact_sdk.skills import SkillContext
+
+    book = StrategyBook.from_host(make_plugin_host("keenon"))
+    with KeenonBase(_config(bridge.url), name="keenon") as base:
+        ctx = SkillContext(devices={"keenon": base}, resources={STRATEGY_BOOK: book})
+        skill = NavigateTo()
+        out = skill.execute(skill.Params(target_location="living room"), ctx)
+        assert out.code is ResultCode.OK, out.message
+        assert out.data["location"] == "living_room" and base.status().location == "living_room"
+        refused = skill.execute(skill.Params(target_location="dock"), ctx)  # on the map, not allowed
+        assert refused.code is ResultCode.REJECTED

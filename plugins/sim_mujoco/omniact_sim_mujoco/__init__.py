@@ -6,8 +6,8 @@ objects) and a multi-room home with a wheeled base and its camera.
   thread-safe stepping, offscreen rendering, perturbations, the oracle;
 - :mod:`~omniact_sim_mujoco.drivers`: HAL drivers ``sim_mujoco.arm`` /
   ``.gripper`` / ``.camera`` / ``.base``;
-- :mod:`~omniact_sim_mujoco.skills`: ``pick_and_place``, ``navigate_to``,
-  ``get_observation``;
+- :mod:`~omniact_sim_mujoco.strategies`: how the core's ``pick_and_place``,
+  ``navigate_to`` and ``get_observation`` run in the simulator;
 - :mod:`~omniact_sim_mujoco.scene`: scene descriptions as data, seeded.
 
 Importing the package does no I/O and imports neither mujoco nor numpy.

@@ -3,8 +3,9 @@ under two names so a deployment can block either):
 
 - ``sim_mujoco.drivers``: drivers ``sim_mujoco.arm``, ``sim_mujoco.gripper``,
   ``sim_mujoco.camera``, ``sim_mujoco.base``;
-- ``sim_mujoco.skills``: skills ``pick_and_place``, ``navigate_to``,
-  ``get_observation``.
+- ``sim_mujoco.strategies``: how the core's ``pick_and_place``, ``navigate_to``
+  and ``get_observation`` run on simulated devices (the scripted expert, the
+  world-stepping navigation, the segmentation detector).
 
 Importing this module imports neither mujoco nor numpy.
 """
@@ -25,14 +26,14 @@ class _Drivers:
         register("sim_mujoco.base", "omniact_sim_mujoco.drivers:SimBase")
 
 
-class _Skills:
+class _Strategies:
     @hookimpl
-    def omniact_register_skills(self, register: Any) -> None:
-        from .skills import GetObservation, NavigateTo, PickAndPlace
+    def omniact_register_skill_strategies(self, register: Any) -> None:
+        from .strategies import ScriptedExpertGrasp, SegmentationObservation, SimNavigation
 
-        register(PickAndPlace())
-        register(NavigateTo())
-        register(GetObservation())
+        register(ScriptedExpertGrasp())
+        register(SimNavigation())
+        register(SegmentationObservation())
 
 
 class _Names:
@@ -88,4 +89,4 @@ class _DriversAndNames(_Drivers, _Names):
 
 
 drivers = _DriversAndNames()
-skills = _Skills()
+strategies = _Strategies()

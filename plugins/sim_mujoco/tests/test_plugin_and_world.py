@@ -19,14 +19,18 @@ def test_entry_points_register_drivers_and_skills(make_plugin_host: Callable[...
     assert {"pick_and_place", "navigate_to", "get_observation"} <= set(names)
 
 
-def test_skills_can_be_blocked_without_the_drivers(make_plugin_host: Callable[..., Any]) -> None:
+def test_strategies_can_be_blocked_without_the_drivers(make_plugin_host: Callable[..., Any]) -> None:
     host = make_plugin_host("sim_mujoco.drivers")
     assert "sim_mujoco.arm" in host.drivers()
-    assert "pick_and_place" not in host.skills().names()
+    assert "pick_and_place" in host.skills().names()  # the skill is the core's
+    assert not any(s.name.startswith("sim_mujoco.") for s in host.skill_strategies())
+    full = make_plugin_host("sim_mujoco.*")
+    assert {"sim_mujoco.scripted_expert", "sim_mujoco.navigation", "sim_mujoco.segmentation"} <= {
+        s.name for s in full.skill_strategies()}
 
 
 def test_import_is_cheap() -> None:
-    code = ("import sys, omniact_sim_mujoco.plugin, omniact_sim_mujoco.skills, omniact_sim_mujoco.drivers; "
+    code = ("import sys, omniact_sim_mujoco.plugin, omniact_sim_mujoco.strategies, omniact_sim_mujoco.drivers; "
             "print(sorted(m for m in ('mujoco', 'numpy') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

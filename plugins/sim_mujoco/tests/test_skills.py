@@ -18,7 +18,7 @@ pytestmark = pytest.mark.sim
 def registry() -> Any:
     from omniact_sdk.skills import SkillRegistry
 
-    from omniact_sim_mujoco.skills import GetObservation, NavigateTo, PickAndPlace
+    from omniact_sdk.physical import GetObservation, NavigateTo, PickAndPlace
 
     reg = SkillRegistry()
     for s in (PickAndPlace(), NavigateTo(), GetObservation()):
