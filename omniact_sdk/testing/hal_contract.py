@@ -17,7 +17,8 @@ Subclass the contract for your interface in a test module and provide the
 
 The checks: lifecycle transitions and refusals in the wrong state, context
 manager, description while disconnected, safety limits refused with
-``SafetyLimitError`` before the driver moves, and ``stop`` during a move.
+``SafetyLimitError`` before the driver moves, moves returning what was sent,
+and ``stop`` during a move.
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ from ..hal import (
     DeviceNotConnectedError,
     DeviceStateError,
     Gripper,
+    GripperCommand,
+    JointCommand,
     LifecycleState,
     MobileBase,
     NavStatus,
@@ -183,6 +186,13 @@ class ArmContract(DeviceContract):
         with pytest.raises(SafetyLimitError):
             active.move_joints([float("nan")] * active.dof)
 
+    def test_move_returns_what_was_sent(self, active: Arm, far_joint_target: tuple[float, ...]) -> None:
+        sent = active.move_joints(far_joint_target, wait=True)
+        assert isinstance(sent, JointCommand)
+        if not sent.clipped:
+            assert sent.joints == pytest.approx(far_joint_target, abs=1e-6)
+        assert sent.speed == active.config.default_joint_speed
+
     def test_move_reaches_target(self, active: Arm, far_joint_target: tuple[float, ...]) -> None:
         active.move_joints(far_joint_target, wait=True)
         assert active.get_state().joints == pytest.approx(far_joint_target, abs=0.02)
@@ -227,6 +237,14 @@ class GripperContract(DeviceContract):
         assert opened.width == pytest.approx(active.config.max_width, abs=0.01)
         closed = active.close(wait=True)
         assert closed.width < opened.width
+
+    def test_moves_return_the_command_sent(self, active: Gripper) -> None:
+        width = active.config.max_width / 2
+        sent = active.move_to(width, wait=True)
+        assert isinstance(sent, GripperCommand)
+        # a driver may quantise (a Robotiq has 256 steps), not move elsewhere
+        assert sent.width == pytest.approx(width, abs=active.config.max_width / 100)
+        assert active.config.min_force <= sent.force <= active.config.max_force
 
     def test_limits_are_refused(self, active: Gripper) -> None:
         with pytest.raises(SafetyLimitError):
