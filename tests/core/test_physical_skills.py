@@ -276,3 +276,50 @@ def test_an_unknown_driver_is_named(run_cli, tmp_path):
     assert proc.returncode != 0 and "devices.arm.driver: unknown driver 'acme.arm'" in proc.stderr
 
 
+
+
+# -- a plugin's strategy (the slot a learned policy fills) ---------------------------
+
+
+class _Policy(GraspStrategy):
+    name = "test.policy"
+
+    def accepts(self, arm, gripper):
+        return isinstance(arm, MockArm)
+
+    def pick_and_place(self, arm, gripper, params, ctx):
+        from omniact_sdk.actions import SkillResult
+
+        return SkillResult.success(f"policy moved the {params.item_name}")
+
+
+class _PolicyPlugin:
+    from omniact_sdk import hookimpl
+
+    @hookimpl
+    def omniact_register_skill_strategies(self, register):
+        register(_Policy())
+
+
+class _BrokenPlugin:
+    from omniact_sdk import hookimpl
+
+    @hookimpl
+    def omniact_register_skill_strategies(self, register):
+        register("not a strategy")
+
+
+def test_a_plugin_strategy_wins_over_the_core_and_config_can_name_the_core(desk, make_plugin_host):
+    desk.resources[STRATEGY_BOOK] = StrategyBook.from_host(make_plugin_host(plugins={"test.policy": _PolicyPlugin()}))
+    assert pick(desk, item_name="cup", target="tray").message == "policy moved the cup"
+    desk.settings["skills"] = dict(DETECTOR, pick_and_place="calibrated_grasp")
+    out = pick(desk, item_name="cup", target="tray")
+    assert out.code is ResultCode.OK and out.data["picked_at"] == pytest.approx([0.555, 0.025])
+
+
+def test_a_plugin_registering_garbage_is_reported_and_skipped(make_plugin_host):
+    host = make_plugin_host(plugins={"test.broken": _BrokenPlugin()}, strict=False)
+    names = {s.name for s in host.skill_strategies()}
+    assert "calibrated_grasp" in names
+    rec = next(r for r in host.records() if r.name == "test.broken")
+    assert rec.status == "failed" and "SkillStrategy" in rec.error
