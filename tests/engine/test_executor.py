@@ -207,3 +207,20 @@ def test_halt_after_the_call_ended_leaves_devices_alone(rig: Any) -> None:
     rec = halter.halt("late anomaly")
     assert "ignored" in rec.reason and not halter.halted
     assert rig["arm"].state is LifecycleState.ACTIVE
+
+
+def test_a_halt_whose_deactivate_fails_leaves_the_device_refusing_commands(rig: Any) -> None:
+    """The error state: a half-done deactivate must not leave the arm accepting moves."""
+    from omniact_sdk.engine.watch import Halter
+    from omniact_sdk.hal import DeviceStateError
+    from omniact_sdk.skills import CancelToken
+
+    arm = rig["arm"]
+    arm.faults.fail("deactivate", ConnectionError("controller link lost"))
+    rec = Halter(CancelToken(), [arm], None, latch=True).halt("anomaly")
+    assert any("controller link lost" in e for e in rec.errors)
+    assert arm.state is LifecycleState.ERROR
+    with pytest.raises(DeviceStateError, match="recover"):
+        arm.move_joints([0.5, 0, 0, 0, 0, 0])
+    arm.recover().configure().activate()
+    assert arm.state is LifecycleState.ACTIVE
