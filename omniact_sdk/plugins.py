@@ -27,6 +27,7 @@ from . import hookspecs
 from .errors import DuplicateNameError, PluginError
 
 if TYPE_CHECKING:
+    from .physical.strategies import SkillStrategy
     from .skills import SkillRegistry
 
 __all__ = ["ENTRY_POINT_GROUP", "PluginHost", "PluginRecord", "hookimpl", "make_plugin_host"]
@@ -248,11 +249,11 @@ class PluginHost:
     def detectors(self) -> dict[str, Callable[..., Any]]:
         return self._stable("omniact_register_detectors", "detector")
 
-    def skill_strategies(self) -> list[Any]:
+    def skill_strategies(self) -> list["SkillStrategy"]:
         """Every physical-skill strategy, in registration order (built-ins first)."""
         while True:
             failed_before = self._failed_count()
-            out: list[Any] = []
+            out: list["SkillStrategy"] = []
             seen: dict[tuple[str, str], str] = {}
 
             def add(owner: str, strategy: Any) -> None:
