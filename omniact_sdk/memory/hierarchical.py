@@ -12,15 +12,19 @@ in-process index of summaries and reflections, loaded at start).
 from __future__ import annotations
 
 import logging
+import re
 import threading
 import time
 from collections import deque
-from typing import TYPE_CHECKING, Any, Callable, Iterable, Optional, Union
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Optional, Sequence, Union
 
 from .boundaries import BoundaryDetector, OpenSegment
 from .compressor import Compressor, ReflectionDraft, StructuredCompressor
 from .context import MemoryContext
-from .events import Failure, Preference, fmt_time, parse_event
+from .events import Failure, Preference, UserRequest, fmt_time, parse_event
+from .durable import DurableReader, Reading
+from .meaning import CHANGED, REVOKES, VectorIndex, best_matches, has_change_word, has_replacement, relation, \
+    revocation_subject
 from .records import Category, EventRecord, ReflectionKind, ReflectionRecord, SummaryRecord
 from .retrieval import LexicalIndex, terms
 from .sensory import SensoryBuffer
@@ -51,6 +55,10 @@ class HierarchicalMemory:
     :param compressor: closes segments into summaries (default: model-free)
     :param boundaries: event-boundary rules
     :param sensory: the frame FIFO (default: 64 frames per camera)
+    :param meaning: read what users say by meaning (the shared sentence-embedding
+        model): durable statements without cue words, revocations, retrieval by
+        similarity. ``False`` keeps the word-only behaviour; a
+        :class:`~omniact_sdk.memory.meaning.DurableReader` brings its own encoder.
     """
 
     def __init__(
@@ -66,6 +74,7 @@ class HierarchicalMemory:
         window: int = 10,
         recent_events: int = 40,
         clock: Callable[[], float] = time.time,
+        meaning: Union[bool, DurableReader] = True,
     ) -> None:
         self._check_strategy(strategy)
         if budget_tokens < 64:
@@ -81,6 +90,9 @@ class HierarchicalMemory:
         self._clock = clock
         self._lock = threading.RLock()
         self._recent: deque[EventRecord] = deque(maxlen=max(recent_events, window))
+        self._reader: Optional[DurableReader] = meaning if isinstance(meaning, DurableReader) else None
+        self._use_meaning = bool(meaning)
+        self._vectors = VectorIndex(None)
         self._load()
 
     # -- loading -------------------------------------------------------------
@@ -90,6 +102,9 @@ class HierarchicalMemory:
         self._reflections: dict[int, Item] = {}
         self._reflection_records: dict[int, ReflectionRecord] = {}
         self._keys: dict[tuple[str, str, str], int] = {}
+        self._said: list[tuple[str, Any]] = []
+        self._retired: list[str] = [r.content for r in self.store.reflections(active_only=False)
+                                    if not r.active and r.kind is ReflectionKind.PREFERENCE]
         self._all_events: Optional[list[EventRecord]] = None
         last_end = 0
         for s in self.store.summaries():
@@ -110,19 +125,73 @@ class HierarchicalMemory:
         rec.brief_tokens = self.counter.count(rec.brief)
         return rec
 
+    # -- meaning -------------------------------------------------------------
+    @property
+    def reader(self) -> Optional[DurableReader]:
+        """The durable-statement reader (built on first use: loading the model takes a second)."""
+        if self._reader is None and self._use_meaning:
+            self._reader = DurableReader()
+            self._vectors.encoder = self._reader.encoder
+            self._vectors.enabled = self._reader.encoder is not None
+            for it in [*self._summaries, *self._reflections.values()]:
+                self._vectors.submit(it.ref, self._index_text(it))
+        elif self._reader is not None and self._vectors.encoder is None:
+            self._vectors.encoder = self._reader.encoder
+            self._vectors.enabled = self._reader.encoder is not None
+        return self._reader
+
+    def embed(self, text: str) -> Any:
+        """The embedding memory ranks ``text`` by (None without meaning); cached."""
+        if self.reader is None or not self._vectors.enabled:
+            return None
+        return self._vectors.embed(text)
+
+    def settle(self, timeout: Optional[float] = None) -> None:
+        """Wait until every stored item is embedded for retrieval (it happens in the
+        background; call this in tests, benchmarks and before a latency-critical read)."""
+        self.reader  # noqa: B018 - starts the index on a store loaded from disk
+        self._vectors.settle(timeout)
+
+    @staticmethod
+    def _index_text(it: Item) -> str:
+        # A summary is embedded by its gist (topic, request, evidence); the rest is bookkeeping.
+        return it.gist or it.text
+
+    def _vector_now(self, ref: str, text: str) -> Any:
+        vec = self._vectors.vector(ref)
+        if vec is None and self._vectors.enabled:
+            vec = self._vectors.embed(text)
+            self._vectors.put(ref, vec)
+        return vec
+
     def _add_summary_item(self, s: SummaryRecord) -> None:
         t = terms(s.text)
         self._index.add(t)
-        self._summaries.append(Item(f"summary:{s.id}", s.text, self.counter.count(s.text), t,
-                                    len(self._summaries), s.end_ts, kind="summary", end_event=s.end_event))
+        summary = s.summary or {}
+        gist = " ".join(str(x) for x in (summary.get("topic", ""), summary.get("task_request", ""),
+                                         *(summary.get("evidence_snippets") or []),
+                                         *(summary.get("important_observations") or [])) if x)
+        it = Item(f"summary:{s.id}", s.text, self.counter.count(s.text), t, len(self._summaries), s.end_ts,
+                  kind="summary", end_event=s.end_event, gist=gist[:240])
+        self._summaries.append(it)
+        self._vectors.submit(it.ref, self._index_text(it))
 
     def _add_reflection_item(self, r: ReflectionRecord) -> None:
         t = terms(r.content)
         self._index.add(t)
         self._reflection_records[r.id] = r
-        self._reflections[r.id] = Item(f"reflection:{r.id}", r.text, self.counter.count(r.text), t, r.id,
-                                       r.created_at, kind=r.kind.value, category=r.category)
+        it = Item(f"reflection:{r.id}", r.text, self.counter.count(r.text), t, r.id,
+                  r.created_at, kind=r.kind.value, category=r.category, gist=r.content,
+                  conflicts=tuple(r.data.get("conflicts_with", ()) or ()))
+        self._reflections[r.id] = it
         self._keys[self._key(r.kind, r.category, r.content)] = r.id
+        self._vectors.submit(it.ref, r.content)
+
+    def _drop_reflection_item(self, rid: int) -> None:
+        self._reflections.pop(rid, None)
+        record = self._reflection_records.pop(rid, None)
+        if record is not None:
+            self._retired.append(record.content)
 
     @staticmethod
     def _key(kind: ReflectionKind, category: Optional[Category], content: str) -> tuple[str, str, str]:
@@ -148,13 +217,16 @@ class HierarchicalMemory:
             trigger = self.boundaries.before(self._open, event, rec)
             if trigger:
                 self._close(trigger)
+            readings = self._read(event)
             try:
                 with self.store.transaction():
                     rec.id = self.store.add_event(rec)
-                    new = self._immediate_reflections(event, rec)
+                    new, retired = self._immediate_reflections(event, rec, readings)
             except BaseException:
                 self._load()  # the store rolled back: drop what the caches assumed
                 raise
+            for rid in retired:
+                self._drop_reflection_item(rid)
             for r in new:
                 self._add_reflection_item(r)
             self._open.add(rec, event)
@@ -167,22 +239,146 @@ class HierarchicalMemory:
                 self._close(trigger)
             return rec.id
 
-    def _immediate_reflections(self, event: Any, rec: EventRecord) -> list[ReflectionRecord]:
-        # Durable facts must not wait for the segment to close.
+    def _read(self, event: Any) -> list[Reading]:
+        """Durable statements and revocations in what a person said (model work
+        happens here, outside the store transaction)."""
+        if not isinstance(event, UserRequest) or self.reader is None:
+            return []
+        readings = self.reader.read_all(event.text)
+        # What was said but kept as no rule can still be revoked later (it lives on in
+        # episode summaries): remember it with its vector.
+        self._said.extend((r.text, r.vector) for r in readings if not (r.durable or r.revocation))
+        return [r for r in readings if r.durable or r.revocation]
+
+    def _immediate_reflections(self, event: Any, rec: EventRecord,
+                               readings: list[Reading]) -> tuple[list[ReflectionRecord], list[int]]:
+        # Durable facts, revocations and lessons must not wait for the segment to close.
+        new: list[ReflectionRecord] = []
+        retired: list[int] = []
         if isinstance(event, Preference):
             draft = ReflectionDraft(ReflectionKind.PREFERENCE, event.content, event.category, event.scope,
                                     event.source or "stored")
-            r = self._new_reflection(draft, event.timestamp, rec.id, event.expires_at)
+            self._upsert(draft, event.timestamp, rec.id, event.expires_at, None, new, retired)
         elif isinstance(event, Failure):
             draft = ReflectionDraft(ReflectionKind.FAILURE, event.lesson(), source="engine",
                                     data={"skill": event.skill, "parameters": event.parameters,
                                           "root_cause": event.root_cause,
                                           "corrective_strategy": event.corrective_strategy,
                                           "preempted": event.preempted})
-            r = self._new_reflection(draft, event.timestamp, rec.id, None)
-        else:
-            return []
-        return [r] if r is not None else []
+            # One lesson per failure: the engine's reflection replaces the bare
+            # lesson a segment made from the same failed call's result code.
+            bare = next((rid for rid, r in sorted(self._reflection_records.items(), reverse=True)
+                         if r.kind is ReflectionKind.FAILURE and r.source == "result"
+                         and r.data.get("skill") == event.skill
+                         and (r.data.get("parameters") or {}) == dict(event.parameters)), None)
+            r = self._new_reflection(draft, event.timestamp, rec.id, None, bare)
+            if r is not None:
+                new.append(r)
+                if bare is not None:
+                    retired.append(bare)
+        elif isinstance(event, UserRequest):
+            for reading in readings:
+                if reading.revocation:
+                    self._revoke(reading, event, rec.id, new, retired)
+                else:
+                    draft = ReflectionDraft(ReflectionKind.PREFERENCE, reading.text, reading.category,
+                                            event.speaker, "said", {"label": reading.label})
+                    self._upsert(draft, event.timestamp, rec.id, None, reading.vector, new, retired)
+        return new, retired
+
+    def _rules(self, exclude: Iterable[int] = ()) -> list[tuple[int, Any]]:
+        """Active user rules (preference-kind reflections) with their vectors."""
+        skip = set(exclude)
+        return [(rid, self._vector_now(f"reflection:{rid}", r.content))
+                for rid, r in self._reflection_records.items()
+                if r.kind is ReflectionKind.PREFERENCE and rid not in skip]
+
+    def _upsert(self, draft: ReflectionDraft, ts: float, source_event: Optional[int], expires_at: Optional[float],
+                vector: Any, new: list[ReflectionRecord], retired: list[int]) -> None:
+        """Store a durable rule; it replaces the older rules it restates or changes,
+        and is marked as conflicting with an opposed rule of another speaker."""
+        replaced: list[int] = []
+        conflicts: list[int] = []
+        if self._vectors.enabled and draft.kind is ReflectionKind.PREFERENCE:
+            vec = vector if vector is not None else self._vectors.embed(draft.content)
+            for sim, rid in best_matches(vec, self._rules(retired)):
+                old = self._reflection_records[rid]
+                if self._key(old.kind, old.category, old.content) == self._key(draft.kind, draft.category,
+                                                                                 draft.content):
+                    continue  # identical: refreshed below
+                how = relation(draft.content, old.content, sim, same_speaker=old.scope == draft.scope)
+                if (how == "adds" and draft.source != "said" and old.source == "said" and sim >= CHANGED
+                        and (old.source_event or 0) >= self._segment_start()):
+                    how = "replaces"  # a curated wording (store_memory, an LLM) of what was just said
+                if how == "replaces":
+                    replaced.append(rid)
+                elif how == "conflicts":
+                    conflicts.append(rid)
+            if has_change_word(draft.content):  # "we switched to ...": an unread older sentence is replaced
+                for sim, i in best_matches(vec, [(i, v) for i, (_, v) in enumerate(self._said)]):
+                    if sim < CHANGED + 0.05:
+                        break
+                    self._retire_said(self._said[i][0], ts, source_event or 0)
+            vector = vec
+        if conflicts:
+            draft.data["conflicts_with"] = conflicts
+        r = self._new_reflection(draft, ts, source_event, expires_at, replaced[0] if replaced else None)
+        if r is None:
+            return
+        for rid in replaced[1:]:
+            self.store.update_reflection(rid, active=False)
+        retired.extend(replaced)
+        if vector is not None:
+            self._vectors.put(f"reflection:{r.id}" if r.id else "", vector)
+        new.append(r)
+
+    def _segment_start(self) -> int:
+        return self._open.records[0].id if self._open.records else (self._recent[-1].id if self._recent else 0)
+
+    def _revoke(self, reading: Reading, event: UserRequest, source_event: int, new: list[ReflectionRecord],
+                retired: list[int]) -> None:
+        """Retire the rule a revocation is about; keep what it says holds now."""
+        if not self._vectors.enabled:
+            return
+        subject = self._vectors.embed(revocation_subject(reading.text))
+        # Candidates: the rules in force, and (negative ids) sentences said but kept as none.
+        rules = self._rules(retired) + [(-1 - i, v) for i, (_, v) in enumerate(self._said)]
+        whole = dict((rid, s) for s, rid in best_matches(reading.vector, rules))
+        scored = sorted(((max(s, whole.get(rid, 0.0)), rid) for s, rid in best_matches(subject, rules)),
+                        reverse=True)
+        if not scored or scored[0][0] < REVOKES:
+            log.info("memory: %r revokes nothing stored", reading.text)
+            self._said.append((reading.text, reading.vector))  # a later change may still replace it
+            return
+        top = scored[0][0]
+        chosen = [rid for s, rid in scored if s >= max(REVOKES, top - 0.05)]
+        targets = [rid for rid in chosen if rid > 0]
+        for rid in chosen:
+            if rid < 0:  # a sentence that was never a rule: keep it retired, for old episodes
+                self._retire_said(self._said[-1 - rid][0], event.timestamp, source_event)
+        for rid in targets[1:]:
+            self.store.update_reflection(rid, active=False)
+        if has_replacement(reading.text):
+            draft = ReflectionDraft(ReflectionKind.PREFERENCE, reading.text, Category.DECISION_RULE,
+                                    event.speaker, "said", {"label": "revocation", "revokes": targets})
+            r = self._new_reflection(draft, event.timestamp, source_event, None, targets[0] if targets else None)
+            if r is not None:
+                new.append(r)
+        elif targets:
+            self.store.update_reflection(targets[0], active=False)
+        retired.extend(targets)
+
+    def _retire_said(self, sentence: str, ts: float, source_event: int) -> None:
+        """Record a revoked sentence that was never a rule (inactive), so old episodes
+        quoting it are redacted, also after a restart."""
+        if sentence in self._retired:
+            return
+        rec = ReflectionRecord(kind=ReflectionKind.PREFERENCE, content=sentence, text=sentence,
+                               tokens=self.counter.count(sentence), category=Category.FACT, source="said",
+                               source_event=source_event, data={"retired": "revoked before it was read as a rule"},
+                               active=False, created_at=ts)
+        self.store.add_reflection(rec)
+        self._retired.append(sentence)
 
     def _new_reflection(self, draft: ReflectionDraft, ts: float, source_event: Optional[int],
                         expires_at: Optional[float], supersedes: Optional[int] = None) -> Optional[ReflectionRecord]:
@@ -229,15 +425,24 @@ class HierarchicalMemory:
                              start_ts=seg.records[0].timestamp, end_ts=seg.records[-1].timestamp,
                              trigger=trigger, topic=summary.topic, summary=summary.model_dump(), text=text,
                              tokens=self.counter.count(text), created_at=seg.records[-1].timestamp)
+        if self.reader is not None and self.reader.uses_model:
+            drafts = [d for d in drafts if d.source != "said"]  # read by meaning when recorded
         try:
             with self.store.transaction():
                 srec.id = self.store.add_summary(srec)
-                new = [r for d in drafts
-                       if (r := self._new_reflection(d, srec.end_ts, seg.records[-1].id, None)) is not None]
+                new: list[ReflectionRecord] = []
+                retired: list[int] = []
+                for d in drafts:
+                    if d.kind is ReflectionKind.PREFERENCE:
+                        self._upsert(d, srec.end_ts, seg.records[-1].id, None, None, new, retired)
+                    elif (r := self._new_reflection(d, srec.end_ts, seg.records[-1].id, None)) is not None:
+                        new.append(r)
         except BaseException:
             self._load()
             raise
         self._add_summary_item(srec)
+        for rid in retired:
+            self._drop_reflection_item(rid)
         for r in new:
             self._add_reflection_item(r)
         seg.clear()
@@ -279,8 +484,7 @@ class HierarchicalMemory:
                 self._load()
                 raise
             if supersedes is not None:
-                self._reflections.pop(supersedes, None)
-                self._reflection_records.pop(supersedes, None)
+                self._drop_reflection_item(supersedes)
             if rec is None:
                 return self._keys.get(self._key(kind, cat, draft.content))
             self._add_reflection_item(rec)
@@ -317,6 +521,9 @@ class HierarchicalMemory:
         name = strategy or self.strategy
         self._check_strategy(name)
         budget = budget_tokens or self.budget_tokens
+        query_vector = None
+        if self.reader is not None and self._vectors.enabled and request.strip():
+            query_vector = self._vectors.embed(request)  # cached: the planner embeds it too
         with self._lock:
             now = self.now()
             view = MemoryView(
@@ -329,8 +536,18 @@ class HierarchicalMemory:
                 all_events=self._events_all,
                 index=self._index,
                 window=self.window,
+                query_vector=query_vector,
+                vector_of=self._vectors.vector,
+                redact=self._redact,
             )
             return STRATEGIES[name](view, request, budget)
+
+    def _redact(self, text: str) -> str:
+        """An old episode that quotes a since revoked or replaced rule shows that
+        it was revoked, not the rule: the planner must not act on it."""
+        if not self._retired:
+            return text
+        return redact_retired(text, self._retired)
 
     def _events_all(self) -> list[EventRecord]:
         if self._all_events is None:
@@ -358,6 +575,38 @@ class HierarchicalMemory:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+_PIECE = re.compile(r"( — |; | / | \| |\"|: )")
+_WORDS = re.compile(r"[a-z0-9']+")
+_REVOKED = "(a rule since revoked or replaced)"
+
+
+def _grams(words: list[str], n: int) -> set[tuple[str, ...]]:
+    return {tuple(words[i:i + n]) for i in range(len(words) - n + 1)}
+
+
+def redact_retired(text: str, retired: Sequence[str], n: int = 5) -> str:
+    """Replace each piece of ``text`` that quotes a retired sentence (shares a run
+    of ``n`` words with it, or all of it when shorter) with a marker."""
+    grams: set[tuple[str, ...]] = set()
+    shorts: list[list[str]] = []
+    for sentence in retired:
+        words = _WORDS.findall(sentence.lower())
+        if len(words) >= n:
+            grams |= _grams(words, n)
+        elif words:
+            shorts.append(words)
+    parts = _PIECE.split(text)
+    changed = False
+    for i in range(0, len(parts), 2):
+        words = _WORDS.findall(parts[i].lower())
+        hit = bool(grams & _grams(words, n)) or any(
+            _grams(words, len(w)) & {tuple(w)} for w in shorts)
+        if hit:
+            parts[i] = _REVOKED
+            changed = True
+    return "".join(parts) if changed else text
 
 
 def open_memory(host: "PluginHost", backend: str = "sqlite", *, strategy: str = "full",

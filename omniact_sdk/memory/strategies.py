@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Sequence
+from typing import Any, Callable, Optional, Sequence
 
 from .context import MemoryContext, Section
 from .events import fmt_time
@@ -40,6 +40,8 @@ class Item:
     kind: str = ""
     category: Optional[Category] = None
     end_event: int = 0
+    gist: str = ""  # what the item is about, for its embedding
+    conflicts: tuple[int, ...] = ()  # ids of rules it contradicts with no clear order
 
 
 @dataclass
@@ -59,6 +61,10 @@ class MemoryView:
     recency_halflife: float = 24.0  # in segments
     episode_fill: float = 0.75  # episodes fill the context up to this share of the budget
     extras: dict = field(default_factory=dict)
+    query_vector: Any = None  # the request's embedding, when memory reads by meaning
+    vector_of: Callable[[str], Any] = lambda ref: None
+    redact: Callable[[str], str] = lambda text: text  # hides revoked rules quoted in old episodes
+    related: float = 0.35  # similarity from which an item is about the request
 
 
 StrategyFn = Callable[[MemoryView, str, int], MemoryContext]
@@ -102,8 +108,9 @@ def full(view: MemoryView, request: str, budget: int) -> MemoryContext:
 
 
 _SECTION_TITLES = {
-    "constraints": "### Constraints and preferences (oldest first; later ones add to earlier ones "
-                   "and all still hold)",
+    "constraints": "### Constraints, preferences and standing instructions in force (a revoked or "
+                   "replaced one is not shown)",
+    "conflicts": "### Conflicting instructions (ask the user which one holds before acting on either)",
     "lessons": "### Lessons from past failures",
     "skills": "### Skill notes",
     "episodes": "### Earlier episodes",
@@ -120,6 +127,12 @@ def _ranked(view: MemoryView, request: str, budget: int, *, reflective: bool, na
     title_cost = {k: count(t) for k, t in _SECTION_TITLES.items()}
     dropped = 0
 
+    def similarity(item: Item) -> float:
+        if view.query_vector is None:
+            return 0.0
+        vec = view.vector_of(item.ref)
+        return float(vec @ view.query_vector) if vec is not None else 0.0
+
     def cost(section: str, item: Item) -> int:
         # a bullet ("- ") is one token, the section title is paid once
         return item.tokens + 1 + (title_cost[section] if not chosen[section] else 0)
@@ -128,9 +141,16 @@ def _ranked(view: MemoryView, request: str, budget: int, *, reflective: bool, na
     if reflective:
         cap = used + int(budget * view.reflective_share)
         ranked = []
+        conflicted = {i for it in view.reflections for i in it.conflicts}
+        live = {it.order for it in view.reflections}
         for it in view.reflections:
-            rel = view.index.score(query, it.terms)
-            if it.kind == ReflectionKind.PREFERENCE.value and it.category is not None and it.category.is_constraint:
+            sim = similarity(it)
+            # Words and meaning both count: a lexical hit, or a close enough vector.
+            rel = view.index.score(query, it.terms) + (sim if sim >= view.related else 0.0)
+            in_conflict = it.order in conflicted or any(c in live for c in it.conflicts)
+            if it.kind == ReflectionKind.PREFERENCE.value and in_conflict:
+                tier, section = 0, "conflicts"
+            elif it.kind == ReflectionKind.PREFERENCE.value and it.category is not None and it.category.is_constraint:
                 tier, section = 0, "constraints"
             elif it.kind == ReflectionKind.PRIOR.value:
                 if rel <= 0:
@@ -153,7 +173,9 @@ def _ranked(view: MemoryView, request: str, budget: int, *, reflective: bool, na
     cap = used + int(budget * view.recent_share)
     recent_items: list[Item] = []
     for rec in reversed(view.recent):
-        it = Item(f"event:{rec.id}", rec.text, rec.tokens, frozenset(), rec.id, rec.timestamp, end_event=rec.id)
+        shown = view.redact(rec.text)
+        it = Item(f"event:{rec.id}", shown, rec.tokens if shown == rec.text else view.counter.count(shown),
+                  frozenset(), rec.id, rec.timestamp, end_event=rec.id)
         c = cost("recent", it) if not recent_items else it.tokens + 1
         if used + c > cap:
             break
@@ -165,18 +187,25 @@ def _ranked(view: MemoryView, request: str, budget: int, *, reflective: bool, na
     # 3. Episodic summaries by relevance and recency, filling what is left.
     candidates = [s for s in view.summaries if first_recent is None or s.end_event < first_recent]
     if candidates:
-        scores = [view.index.score(query, s.terms) for s in candidates]
-        top = max(scores) or 1.0
+        lexical = [view.index.score(query, s.terms) for s in candidates]
+        meaning = _similarities(view, candidates)
+        top_l, top_m = (max(lexical) or 1.0), (max(meaning) or 1.0)
+        scores = [0.5 * lx / top_l + 0.5 * m / top_m if view.query_vector is not None else lx / top_l
+                  for lx, m in zip(lexical, meaning)]
         last = candidates[-1].order
         ranked_s = sorted(
             zip(candidates, scores),
-            key=lambda p: -(0.65 * p[1] / top + 0.35 * math.pow(0.5, (last - p[0].order) / view.recency_halflife)),
+            key=lambda p: -(0.65 * p[1] + 0.35 * math.pow(0.5, (last - p[0].order) / view.recency_halflife)),
         )
         # Episodes fill up to a fixed share of the budget, not to the brim: the
         # context then has the same size whatever the request, early and late,
         # and the headroom is left to constraints and the prompt.
         fill = int(budget * view.episode_fill)
         for it, _ in ranked_s:
+            shown = view.redact(it.text)
+            if shown != it.text:
+                it = Item(it.ref, shown, view.counter.count(shown), it.terms, it.order, it.timestamp, it.kind,
+                          it.category, it.end_event, it.gist)
             c = cost("episodes", it)
             if used + c <= fill:
                 chosen["episodes"].append(it)
@@ -187,7 +216,7 @@ def _ranked(view: MemoryView, request: str, budget: int, *, reflective: bool, na
     text, sections = _assemble(view, header, chosen)
     tokens = count(text)
     # A tokenizer that is not additive over lines may come out over: trim.
-    order = ["episodes", "recent", "skills", "lessons", "constraints"]
+    order = ["episodes", "recent", "skills", "lessons", "constraints", "conflicts"]
     while tokens > budget and any(chosen[k] for k in order):
         for k in order:
             if chosen[k]:
@@ -205,11 +234,27 @@ def _ranked(view: MemoryView, request: str, budget: int, *, reflective: bool, na
                          budget_tokens=budget, dropped=dropped)
 
 
+def _similarities(view: MemoryView, items: Sequence[Item]) -> list[float]:
+    """Similarity of each item to the request above a floor (0 without vectors), in one product."""
+    if view.query_vector is None:
+        return [0.0] * len(items)
+    import numpy as np
+
+    vecs = [view.vector_of(it.ref) for it in items]
+    have = [i for i, v in enumerate(vecs) if v is not None]
+    out = [0.0] * len(items)
+    if have:
+        sims = np.stack([vecs[i] for i in have]) @ view.query_vector
+        for i, s in zip(have, sims.tolist()):
+            out[i] = max(0.0, s - 0.1)
+    return out
+
+
 def _assemble(view: MemoryView, header: str, chosen: dict[str, list[Item]]) -> tuple[str, dict[str, Section]]:
     count = view.counter.count
     blocks = [header]
     sections: dict[str, Section] = {}
-    for key in ("constraints", "lessons", "skills", "episodes", "recent"):
+    for key in ("conflicts", "constraints", "lessons", "skills", "episodes", "recent"):
         items = sorted(chosen[key], key=lambda it: (it.timestamp, it.order))
         if not items:
             continue
