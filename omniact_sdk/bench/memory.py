@@ -91,6 +91,7 @@ class Trace:
     constraints: list[dict[str, Any]]
     needs: list[str]
     accumulated_tokens: int = 0
+    stale: list[dict[str, Any]] = field(default_factory=list)
 
 
 def sample_text(rng: random.Random, template: dict[str, str], length: int, counter: Any, n: int) -> str:
@@ -165,12 +166,17 @@ def build_trace(case: dict[str, Any], settings: dict[str, Any], counter: Any) ->
     return Trace(case_id=case["id"], scenario=case.get("scenario", "custom"), rounds=rounds,
                  constraints=case.get("constraints", []),
                  needs=list(down.get("needs") or [c["id"] for c in case.get("constraints", [])]),
-                 accumulated_tokens=sum(r.tokens for r in rounds))
+                 accumulated_tokens=sum(r.tokens for r in rounds), stale=list(case.get("stale", [])))
 
 
 def _present(text: str, phrases: Sequence[str]) -> bool:
     hay = " ".join(text.lower().split())
     return all(" ".join(p.lower().split()) in hay for p in phrases)
+
+
+def _present_any(text: str, phrases: Sequence[str]) -> bool:
+    hay = " ".join(text.lower().split())
+    return any(" ".join(p.lower().split()) in hay for p in phrases)
 
 
 @dataclass
@@ -186,21 +192,32 @@ class CaseResult:
     update_ms: list[float] = field(default_factory=list)
     retrieve_ms: dict[str, list[float]] = field(default_factory=dict)
     missed: dict[str, list[str]] = field(default_factory=dict)
+    stale_total: int = 0
+    stale_shown: dict[str, list[str]] = field(default_factory=dict)
+    embed_ms: list[float] = field(default_factory=list)
+    index_ms: list[float] = field(default_factory=list)
 
 
-def run_case(trace: Trace, *, budget: int, store: str, strategies: Sequence[str], tmp: Path) -> CaseResult:
+def run_case(trace: Trace, *, budget: int, store: str, strategies: Sequence[str], tmp: Path,
+             meaning: bool = True) -> CaseResult:
     """Stage 2: stream the trace through one memory, reading every strategy each round."""
     from omniact_sdk.memory import HierarchicalMemory, InMemoryStore, SQLiteStore
 
     backend = SQLiteStore(tmp / f"{trace.case_id}.db") if store == "sqlite" else InMemoryStore()
-    mem = HierarchicalMemory(backend, budget_tokens=budget)
+    mem = HierarchicalMemory(backend, budget_tokens=budget, meaning=meaning)
     counter = mem.counter
     tokens: dict[str, list[int]] = {s: [] for s in strategies}
     retrieve: dict[str, list[float]] = {s: [] for s in strategies}
     update: list[float] = []
+    embed: list[float] = []
+    index: list[float] = []
     contexts: dict[str, str] = {}
     try:
         for rnd in trace.rounds:
+            # The request is embedded once, as the planner shares it (timed apart).
+            t0 = time.perf_counter()
+            mem.embed(rnd.request)
+            embed.append((time.perf_counter() - t0) * 1000)
             request_tokens = counter.count(rnd.request)
             # The loop reserves the current input's tokens; memory gets the rest of the budget.
             room = max(256, budget - request_tokens)
@@ -215,6 +232,11 @@ def run_case(trace: Trace, *, budget: int, store: str, strategies: Sequence[str]
                 t0 = time.perf_counter()
                 mem.record(event)
                 update.append((time.perf_counter() - t0) * 1000)
+                # Events are seconds to minutes apart: the background index embeds what
+                # was just stored in between (timed apart, off the critical path).
+                t0 = time.perf_counter()
+                mem.settle()
+                index.append((time.perf_counter() - t0) * 1000)
     finally:
         mem.close()
     by_id = {c["id"]: c for c in trace.constraints}
@@ -223,8 +245,12 @@ def run_case(trace: Trace, *, budget: int, store: str, strategies: Sequence[str]
         miss = [cid for cid in trace.needs if not _present(contexts.get(s, ""), by_id[cid]["evidence"])]
         recalled[s] = len(trace.needs) - len(miss)
         missed[s] = miss
+    # A revoked or replaced rule still in the context is a failure: a planner would act on it.
+    shown = {s: [x["id"] for x in trace.stale if _present_any(contexts.get(s, ""), x["evidence"])]
+             for s in strategies}
     return CaseResult(trace.case_id, trace.scenario, len(trace.rounds), trace.accumulated_tokens, tokens,
-                      [r.kind for r in trace.rounds], recalled, len(trace.needs), update, retrieve, missed)
+                      [r.kind for r in trace.rounds], recalled, len(trace.needs), update, retrieve, missed,
+                      len(trace.stale), shown, embed, index)
 
 
 def _median(xs: Sequence[float]) -> float:
@@ -251,6 +277,7 @@ def summarize(results: list[CaseResult], strategies: Sequence[str], budget: int)
             got, need = by_scenario.setdefault(r.scenario, [0, 0])
             by_scenario[r.scenario] = [got + r.recalled[s], need + r.needed]
         retr = [x for r in results for x in r.retrieve_ms[s]]
+        stale_total = sum(r.stale_total for r in results)
         out[s] = {
             "max_tokens": max(max(r.tokens[s]) for r in results),
             "final_tokens": round(statistics.mean(finals), 1),
@@ -265,6 +292,11 @@ def summarize(results: list[CaseResult], strategies: Sequence[str], budget: int)
             "retrieve_ms_median": _median(retr),
             "retrieve_ms_p95": _p95(retr),
             "missed": {r.case_id: r.missed[s] for r in results if r.missed[s]},
+            "stale_rules": stale_total,
+            "stale_rate": round(sum(len(r.stale_shown[s]) for r in results) / stale_total, 4) if stale_total else None,
+            "stale_shown": {r.case_id: r.stale_shown[s] for r in results if r.stale_shown[s]},
+            "embed_ms_median": _median([x for r in results for x in r.embed_ms]),
+            "index_ms_per_event_mean": round(statistics.mean([x for r in results for x in r.index_ms] or [0]), 3),
         }
     return out
 
@@ -347,27 +379,26 @@ def load_cases(path: Optional[str]) -> dict[str, Any]:
     return data
 
 
-def main(argv: Optional[list[str]] = None) -> int:
-    parser = argparse.ArgumentParser(prog="omniact bench memory", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="one case per scenario, short traces (CI smoke)")
-    parser.add_argument("--cases", metavar="FILE", help="case file (JSON, format in docs/memory.md)")
-    parser.add_argument("--out", metavar="DIR", default="benchmarks/results", help="results folder")
-    parser.add_argument("--budget", type=int, default=4000, help="token budget of the memory context")
-    parser.add_argument("--store", choices=("sqlite", "memory"), default="sqlite", help="memory backend")
-    parser.add_argument("--only", metavar="ID", action="append", help="run only these case ids")
-    parser.add_argument("--write-cases", metavar="FILE", help="write the default case file and exit")
-    args = parser.parse_args(argv)
+CASES_DIR = Path(__file__).resolve().parents[2] / "benchmarks" / "cases"
+# Named case sets: the default set (generated), and the everyday-language set
+# in two splits: ``natural-dev`` for tuning, ``natural-heldout`` never tuned on.
+SETS = {"default": None, "natural-dev": "memory_natural_dev.json", "natural-heldout": "memory_natural_heldout.json"}
 
-    if args.write_cases:
-        from .memory_cases import default_cases
 
-        Path(args.write_cases).write_text(json.dumps(default_cases(), indent=1) + "\n", encoding="utf-8")
-        print(f"wrote {args.write_cases}")
-        return 0
+def _set_data(name: str) -> dict[str, Any]:
+    file = SETS[name]
+    if file is None:
+        return load_cases(None)
+    path = CASES_DIR / file
+    if not path.exists():
+        raise SystemExit(f"bench memory: no case file {path} for set {name!r}")
+    return load_cases(str(path))
 
+
+def run_set(label: str, data: dict[str, Any], args: argparse.Namespace, argv: Optional[list[str]]) -> int:
+    """Run one case set and write its report (``memory{_label}{_quick}.json`` and the plot)."""
     from omniact_sdk.memory import EstimatingTokenCounter
 
-    data = load_cases(args.cases)
     settings = {**DEFAULTS, **(data.get("defaults") or {})}
     cases = data["cases"]
     if args.only:
@@ -377,28 +408,32 @@ def main(argv: Optional[list[str]] = None) -> int:
         seen: set[str] = set()
         cases = [c for c in cases if not (c.get("scenario") in seen or seen.add(c.get("scenario")))]
     if not cases:
-        print("bench memory: no cases to run", file=sys.stderr)
+        print(f"bench memory: no cases to run in {label}", file=sys.stderr)
         return 2
     counter = EstimatingTokenCounter()
     strategies = list(STRATEGY_ORDER)
     results: list[CaseResult] = []
     t_start = time.perf_counter()
+    print(f"[{label}] {len(cases)} cases, memory {'by meaning' if not args.words_only else 'by words only'}",
+          flush=True)
     with tempfile.TemporaryDirectory(prefix="omniact-bench-memory-") as tmp:
-        for case in cases:
+        for k, case in enumerate(cases, 1):
             trace = build_trace(case, settings, counter)
             results.append(run_case(trace, budget=args.budget, store=args.store, strategies=strategies,
-                                    tmp=Path(tmp)))
+                                    tmp=Path(tmp), meaning=not args.words_only))
             r = results[-1]
-            print(f"  {r.case_id:<22} rounds {r.rounds:>4}  accumulated {r.accumulated_tokens:>7}  "
+            stale = f"  stale full {len(r.stale_shown['full'])}/{r.stale_total}" if r.stale_total else ""
+            print(f"  [{k}/{len(cases)}] {r.case_id:<28} rounds {r.rounds:>4}  accumulated {r.accumulated_tokens:>7}  "
                   f"full max {max(r.tokens['full']):>5}  recall full {r.recalled['full']}/{r.needed} "
-                  f"sliding {r.recalled['sliding_window']}/{r.needed}", flush=True)
+                  f"sliding {r.recalled['sliding_window']}/{r.needed}{stale}", flush=True)
     elapsed = time.perf_counter() - t_start
     summary = summarize(results, strategies, args.budget)
     result_checks = checks(summary, results, args.budget) if not args.quick else {}
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    suffix = "_quick" if args.quick else ""
+    suffix = ("" if label in ("default", "custom") else "_" + label.replace("-", "_")) + \
+        ("_words" if args.words_only else "") + ("_quick" if args.quick else "")
     csv_path = out / f"memory_tokens{suffix}.csv"
     write_csv(csv_path, results, strategies)
     png_path = out / f"memory_token_growth{suffix}.png"
@@ -406,6 +441,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     command = "omniact bench memory " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
     report = {
         "command": command.strip(),
+        "set": label,
+        "split": data.get("split"),
+        "memory": "words" if args.words_only else "meaning",
         "token_counter": counter.name,
         "budget_tokens": args.budget,
         "store": args.store,
@@ -421,22 +459,66 @@ def main(argv: Optional[list[str]] = None) -> int:
     json_path = out / f"memory{suffix}.json"
     json_path.write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
 
-    print(f"\nmemory benchmark: {len(results)} cases, rounds {report['rounds']['min']}-{report['rounds']['max']}, "
-          f"accumulated tokens {report['accumulated_tokens']['min']}-{report['accumulated_tokens']['max']}, "
-          f"budget {args.budget}, {elapsed:.1f} s")
-    head = f"{'strategy':<15}{'max':>9}{'final':>9}{'recall':>8}{'compr.':>8}{'upd ms':>8}{'ret ms':>8}"
+    print(f"\nmemory benchmark [{label}]: {len(results)} cases, rounds {report['rounds']['min']}-"
+          f"{report['rounds']['max']}, accumulated tokens {report['accumulated_tokens']['min']}-"
+          f"{report['accumulated_tokens']['max']}, budget {args.budget}, {elapsed:.1f} s")
+    head = f"{'strategy':<15}{'max':>9}{'final':>9}{'recall':>8}{'stale':>7}{'compr.':>8}{'upd ms':>8}{'ret ms':>8}"
     print(head)
     print("-" * len(head))
     for s in strategies:
         m = summary[s]
-        print(f"{s:<15}{m['max_tokens']:>9}{m['final_tokens']:>9.0f}{m['recall']:>8.2f}"
+        stale = "-" if m["stale_rate"] is None else f"{m['stale_rate']:.2f}"
+        print(f"{s:<15}{m['max_tokens']:>9}{m['final_tokens']:>9.0f}{m['recall']:>8.2f}{stale:>7}"
               f"{(m['compression'] or 0):>8.3f}{m['update_ms_median']:>8.2f}{m['retrieve_ms_median']:>8.2f}")
+    print(f"request embedding (shared with the planner): median {summary['full']['embed_ms_median']:.2f} ms; "
+          f"background indexing {summary['full']['index_ms_per_event_mean']:.2f} ms per event (mean)")
     for name, ok in result_checks.items():
         print(f"  [{'ok' if ok else 'FAIL'}] {name}")
     if note:
         print(f"note: {note}")
     print(f"wrote {json_path}, {csv_path}" + ("" if note else f", {png_path}"))
     return 0
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="omniact bench memory", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="one case per scenario, short traces (CI smoke)")
+    parser.add_argument("--cases", metavar="FILE", help="case file (JSON, format in docs/memory.md); overrides --set")
+    parser.add_argument("--set", dest="sets", action="append", choices=(*SETS, "all"),
+                        help="named case set(s) (default: default); natural-dev is for tuning, "
+                             "natural-heldout is never tuned on; all runs the three")
+    parser.add_argument("--words-only", action="store_true",
+                        help="memory without meaning (cue words and shared words only), for comparison")
+    parser.add_argument("--out", metavar="DIR", default="benchmarks/results", help="results folder")
+    parser.add_argument("--budget", type=int, default=4000, help="token budget of the memory context")
+    parser.add_argument("--store", choices=("sqlite", "memory"), default="sqlite", help="memory backend")
+    parser.add_argument("--only", metavar="ID", action="append", help="run only these case ids")
+    parser.add_argument("--write-cases", metavar="FILE", help="write the default case file and exit")
+    parser.add_argument("--extraction", choices=("dev", "heldout", "all"),
+                        help="score the durable-statement reader on the labelled utterances instead "
+                             "(benchmarks/data/memory/extraction_*.json) and exit")
+    args = parser.parse_args(argv)
+    if args.extraction:
+        from .memory_extraction import main as extraction_main
+
+        return extraction_main(["dev", "heldout"] if args.extraction == "all" else [args.extraction],
+                               Path(args.out))
+
+    if args.write_cases:
+        from .memory_cases import default_cases
+
+        Path(args.write_cases).write_text(json.dumps(default_cases(), indent=1) + "\n", encoding="utf-8")
+        print(f"wrote {args.write_cases}")
+        return 0
+    if args.cases:
+        return run_set("custom", load_cases(args.cases), args, argv)
+    names = args.sets or ["default"]
+    if "all" in names:
+        names = list(SETS)
+    rc = 0
+    for name in dict.fromkeys(names):
+        rc = max(rc, run_set(name, _set_data(name), args, argv))
+    return rc
 
 
 if __name__ == "__main__":  # pragma: no cover
