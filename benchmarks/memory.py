@@ -5,7 +5,7 @@
 
 import sys
 
-from omniact_sdk.bench.memory import main
+from omniact_bench.benchmarks.memory import main
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))

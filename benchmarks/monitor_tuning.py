@@ -45,7 +45,7 @@ KINDS = {"nominal": None, "slip": "slip_after_lift", "remove": "remove_object"}
 def record(trial: Any, out: Path) -> dict[str, Any]:
     import numpy as np
 
-    from omniact_sdk.bench import _monitor_sim as sim
+    from omniact_bench.benchmarks import _monitor_sim as sim
     from omniact_sdk.skills import SkillContext
     from omniact_sim_mujoco.expert import resolve_item
     from omniact_sim_mujoco.perturb import Perturbation
@@ -111,7 +111,7 @@ def failed(info: dict[str, Any]) -> bool:
 def replay(base: str, options: dict[str, Any], period: float = 0.1) -> list[tuple[float, Any]]:
     import numpy as np
 
-    from omniact_sdk.bench._monitor_sim import _frames
+    from omniact_bench.benchmarks._monitor_sim import _frames
     from omniact_sdk.monitors.base import WatchTask
     from omniact_sdk.monitors.fast import FastMonitor
 
@@ -156,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     folder = Path(args.dir)
     if args.command == "record":
         folder.mkdir(parents=True, exist_ok=True)
-        from omniact_sdk.bench.monitor_cases import _trial
+        from omniact_bench.benchmarks.monitor_cases import _trial
 
         rng = random.Random(args.seed)
         plan = [("nominal", args.nominal), ("slip", args.slip), ("remove", args.remove)]

@@ -1,8 +1,8 @@
-"""Planner overhead and intent-matching time; see omniact_sdk/bench/planner.py."""
+"""Planner overhead and intent-matching time; see plugins/bench/omniact_bench/benchmarks/planner.py."""
 
 import sys
 
-from omniact_sdk.bench.planner import main
+from omniact_bench.benchmarks.planner import main
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))

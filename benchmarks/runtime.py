@@ -1,6 +1,6 @@
 """Startup cost of the SDK: `python benchmarks/runtime.py [--quick]` (same as `omniact bench runtime`)."""
 import sys
 
-from omniact_sdk.bench.runtime import main
+from omniact_bench.benchmarks.runtime import main
 
 sys.exit(main())

@@ -1,6 +1,6 @@
 """The task suite per configuration: `python benchmarks/tasks.py [--quick]` (same as `omniact bench tasks`)."""
 import sys
 
-from omniact_sdk.bench.tasks import main
+from omniact_bench.benchmarks.tasks import main
 
 sys.exit(main())

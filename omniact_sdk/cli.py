@@ -1,7 +1,8 @@
-"""The ``omniact`` command. Each subcommand is a module in
-:mod:`omniact_sdk.commands` defining ``HELP``, ``add_arguments(parser)`` and
-``run(args) -> int``; modules keep their top-level imports light so that
-``omniact --help`` stays fast."""
+"""The ``omniact`` command. Each subcommand is a module defining ``HELP``,
+``add_arguments(parser)`` and ``run(args) -> int``: the core's live in
+:mod:`omniact_sdk.commands`, plugins add theirs through
+``omniact_register_commands``. Modules keep their top-level imports light so
+that ``omniact --help`` stays fast."""
 
 from __future__ import annotations
 
@@ -10,13 +11,14 @@ import importlib
 import logging
 import pkgutil
 import sys
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 from . import __version__
 from .errors import OmniActError
 
-# Shown first, in this order; any other module in omniact_sdk.commands follows.
+# Shown first, in this order; any other command follows, sorted.
 _ORDER = ("run", "demo", "plan", "plugins", "skills", "bench", "report")
+log = logging.getLogger("omniact.cli")
 
 
 def _command_modules() -> list[str]:
@@ -24,6 +26,29 @@ def _command_modules() -> list[str]:
 
     found = {m.name for m in pkgutil.iter_modules(commands.__path__) if not m.name.startswith("_")}
     return [n for n in _ORDER if n in found] + sorted(found - set(_ORDER))
+
+
+def _plugin_commands(core: set[str]) -> dict[str, Any]:
+    """Commands plugins register; one that cannot be loaded is skipped with a warning."""
+    from .plugins import PluginHost
+
+    out: dict[str, Any] = {}
+    # Never strict here: a broken plugin is reported by the command that needs it, not by argparse.
+    for name, command in PluginHost(strict=False).commands().items():
+        if name in core:
+            log.warning("plugin command %r ignored: the core's own command has that name", name)
+            continue
+        try:
+            out[name] = importlib.import_module(command) if isinstance(command, str) else command
+        except Exception as exc:  # a broken plugin must not break every command
+            log.warning("plugin command %r skipped: %s: %s", name, type(exc).__name__, exc)
+    return out
+
+
+def _commands() -> dict[str, Any]:
+    core = {n: importlib.import_module(f"{__package__}.commands.{n}") for n in _command_modules()}
+    found = {**core, **_plugin_commands(set(core))}
+    return {n: found[n] for n in [n for n in _ORDER if n in found] + sorted(set(found) - set(_ORDER))}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -35,8 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"omniact-sdk {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in _command_modules():
-        module = importlib.import_module(f"{__package__}.commands.{name}")
+    for name, module in _commands().items():
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)

@@ -43,7 +43,7 @@ if TYPE_CHECKING:
 
 M = TypeVar("M", bound=BaseModel)
 
-__all__ = ["Deployment", "DeviceEntry", "load_deployment", "parse_deployment", "section"]
+__all__ = ["Deployment", "DeviceEntry", "load_deployment", "named_deployment", "parse_deployment", "section"]
 
 
 class _Closed(BaseModel):
@@ -157,18 +157,16 @@ def parse_deployment(data: Union[str, Mapping[str, Any]], *, source: Optional[st
     return dep
 
 
-EMBEDDED_DEFAULT = Path(__file__).with_name("deployments") / "embedded.toml"
-
-
 def load_deployment(path: Union[str, Path, None] = None) -> Deployment:
     """Read a deployment file; ``None`` gives a bare deployment (core skills only)
-    and ``"embedded"`` the embedded default (simulated robots and home, embedded
-    broker, offline tools, offline planner)."""
+    and a bare name such as ``"embedded"`` the deployment a plugin registered
+    under that name (``omniact_register_deployments``; ``embedded``, the
+    simulated robots and home, comes with ``omniact-bench``)."""
     if path is None:
         return Deployment()
-    if str(path) == "embedded":
-        path = EMBEDDED_DEFAULT
     p = Path(path).expanduser()
+    if isinstance(path, str) and not p.exists() and _is_name(path):
+        p = named_deployment(path)
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -176,3 +174,20 @@ def load_deployment(path: Union[str, Path, None] = None) -> Deployment:
     except OSError as exc:
         raise ConfigError(f"cannot read deployment file {p}: {exc}") from None
     return parse_deployment(text, source=str(p))
+
+
+def _is_name(text: str) -> bool:
+    return bool(text) and "/" not in text and "\\" not in text and not text.endswith(".toml")
+
+
+def named_deployment(name: str) -> Path:
+    """The file of a deployment registered under ``name`` by an installed plugin."""
+    from .plugins import PluginHost
+
+    known = PluginHost().deployments()
+    if name not in known:
+        hint = ("; the embedded default ships with omniact-bench (pip install -e plugins/bench)"
+                if name == "embedded" else "")
+        raise ConfigError(f"no deployment file {name!r} and no installed plugin registers a deployment of "
+                          f"that name (known: {', '.join(sorted(known)) or 'none'}){hint}")
+    return known[name]

@@ -24,6 +24,8 @@ from typing import TYPE_CHECKING, Any, Callable
 import pluggy
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from .hal.device import Device
     from .runtime import Runtime
     from .skills import Skill
@@ -37,6 +39,11 @@ RegisterSkill = Callable[["Skill"], None]
 RegisterDriver = Callable[[str, "type[Device] | str"], None]
 #: ``register(name, factory)``: ``factory(**options)`` builds the component.
 RegisterFactory = Callable[[str, Callable[..., Any]], None]
+#: ``register(name, command)``: ``command`` is a module (or an object, or a dotted
+#: module path) with ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``.
+RegisterCommand = Callable[[str, Any], None]
+#: ``register(name, path)``: a deployment file that ``--config NAME`` selects.
+RegisterDeployment = Callable[[str, "Path | str"], None]
 
 
 # -- action space ------------------------------------------------------------
@@ -126,6 +133,34 @@ def omniact_register_model_clients(register: RegisterFactory) -> None:
         returns a client object (see :mod:`omniact_sdk.models`).
 
     Since 0.1.
+    """
+
+
+# -- command line and named deployments --------------------------------------
+
+
+@_hookspec
+def omniact_register_commands(register: RegisterCommand) -> None:
+    """Contribute subcommands to the ``omniact`` command line.
+
+    :param register: call ``register(name, command)``; ``command`` is a module,
+        an object, or a dotted path to a module, defining ``HELP`` (one line),
+        ``add_arguments(parser)`` (an :class:`argparse.ArgumentParser`) and
+        ``run(args) -> int``. A name the core already uses is an error; keep the
+        module's top-level imports light, it is imported whenever the parser is built.
+
+    Since 0.2.
+    """
+
+
+@_hookspec
+def omniact_register_deployments(register: RegisterDeployment) -> None:
+    """Contribute named deployment files, selected with ``--config NAME``.
+
+    :param register: call ``register(name, path)``; ``path`` is a TOML
+        deployment file (usually shipped as package data).
+
+    Since 0.2.
     """
 
 

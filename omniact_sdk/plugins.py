@@ -19,6 +19,7 @@ import os
 import traceback
 from dataclasses import asdict, dataclass, field
 from importlib import metadata
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping, Optional, Sequence
 
 import pluggy
@@ -245,6 +246,33 @@ class PluginHost:
     def model_clients(self) -> dict[str, Callable[..., Any]]:
         return self._stable("omniact_register_model_clients", "model client")
 
+    def commands(self) -> dict[str, Any]:
+        """CLI subcommands from ``omniact_register_commands``: {name: module, object or dotted path}."""
+        return self._stable_items("omniact_register_commands", "command", _check_command)
+
+    def deployments(self) -> dict[str, Path]:
+        """Named deployment files from ``omniact_register_deployments``: {name: path}."""
+        return {name: Path(path) for name, path in
+                self._stable_items("omniact_register_deployments", "deployment", _check_path).items()}
+
+    def _stable_items(self, hook_name: str, kind: str, check: Callable[[str, Any], None]) -> dict[str, Any]:
+        while True:
+            failed_before = self._failed_count()
+            out: dict[str, Any] = {}
+            owners: dict[str, str] = {}
+
+            def add(owner: str, name: str, item: Any) -> None:
+                if not isinstance(name, str) or not name:
+                    raise ValueError(f"{kind} name must be a non-empty string, got {name!r}")
+                check(name, item)
+                if name in out:
+                    raise DuplicateNameError(f"{kind} {name!r} from {owner} is already registered by {owners[name]}")
+                out[name], owners[name] = item, owner
+
+            self._call_register_hook(hook_name, add)
+            if self._failed_count() == failed_before:
+                return out
+
     def _stable(self, hook_name: str, kind: str) -> dict[str, Callable[..., Any]]:
         while True:
             failed_before = self._failed_count()
@@ -263,6 +291,8 @@ class PluginHost:
             "memory_backends": "omniact_register_memory_backends",
             "planners": "omniact_register_planners",
             "model_clients": "omniact_register_model_clients",
+            "commands": "omniact_register_commands",
+            "deployments": "omniact_register_deployments",
         }
         for kind, hook_name in kinds.items():
             def note(owner: str, item: Any, *rest: Any, _kind: str = kind) -> None:
@@ -272,6 +302,20 @@ class PluginHost:
                     rec.provides.setdefault(_kind, []).append(label)
 
             self._call_register_hook(hook_name, note)
+
+
+def _check_command(name: str, command: Any) -> None:
+    if isinstance(command, str):
+        return  # a dotted module path, imported when the parser is built
+    missing = [a for a in ("HELP", "add_arguments", "run") if not hasattr(command, a)]
+    if missing:
+        raise TypeError(f"command {name!r}: missing {', '.join(missing)} (give a module defining HELP, "
+                        "add_arguments(parser) and run(args), or its dotted path)")
+
+
+def _check_path(name: str, path: Any) -> None:
+    if not isinstance(path, (str, Path)):
+        raise TypeError(f"deployment {name!r}: give the path of a TOML file, got {type(path).__name__}")
 
 
 def resolve(ref: Any) -> Any:

@@ -15,12 +15,12 @@ import re
 import time
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any, Optional, Union
 
 if TYPE_CHECKING:
     from .actions import PlannerStep, StepFeedback
 
-__all__ = ["RunTrace", "default_runs_dir", "new_run_dir"]
+__all__ = ["RunTrace", "default_runs_dir", "new_run_dir", "read_steps"]
 
 
 def default_runs_dir() -> Path:
@@ -123,3 +123,21 @@ class RunTrace:
             self.meta["score"] = score
         self._write_meta()
         self._steps.close()
+
+
+def read_steps(run_dir: Union[str, Path]) -> list[dict[str, Any]]:
+    """The records of ``RUN_DIR/steps.jsonl`` (a missing file: no steps; a torn
+    last line from a crash is skipped)."""
+    path = Path(run_dir) / "steps.jsonl"
+    if not path.is_file():
+        return []
+    out = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        line = line.strip()
+        if not line:
+            continue
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            continue
+    return out

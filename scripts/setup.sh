@@ -43,7 +43,7 @@ fi
 
 log "installing build tools"
 "$vpy" -m pip install -q --upgrade pip setuptools wheel
-targets=(-e ".[test,cv,bench,speech,nlu]")
+targets=(-e ".[test,cv,speech,nlu]")
 for dir in plugins/*/; do
   [ -f "$dir/pyproject.toml" ] || continue
   extras=$("$vpy" - "$dir/pyproject.toml" <<'PY'

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any, Optional, Union
 
 from ..errors import OmniActError
-from ..tasks.records import read_steps
+from ..trace import read_steps
 
 __all__ = ["ReportError", "RunFolder", "read_run_folder"]
 

@@ -8,7 +8,7 @@ import json
 import subprocess
 import sys
 
-from omniact_sdk.bench.runtime import HEAVY, _DISCOVER, _IMPORT
+from omniact_bench.benchmarks.runtime import HEAVY, _DISCOVER, _IMPORT
 
 
 def _run(code: str) -> dict:

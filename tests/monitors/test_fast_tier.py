@@ -15,7 +15,7 @@ from omniact_sdk.monitors.base import MonitorError, WatchTask  # noqa: E402
 
 
 def _trial(**kw: Any) -> Any:
-    from omniact_sdk.bench.monitor_cases import Trial
+    from omniact_bench.benchmarks.monitor_cases import Trial
 
     base: dict[str, Any] = dict(id="t", seed=5, item="pillbox", source="tray", target="basket")
     base.update(kw)
@@ -24,7 +24,7 @@ def _trial(**kw: Any) -> Any:
 
 def _run(trial: Any) -> dict[str, Any]:
     pytest.importorskip("omniact_sim_mujoco")
-    from omniact_sdk.bench._monitor_sim import run_offline_trial
+    from omniact_bench.benchmarks._monitor_sim import run_offline_trial
 
     return run_offline_trial(trial, ["front", "side", "wrist"], 320, 240)
 

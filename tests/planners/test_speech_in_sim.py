@@ -20,8 +20,8 @@ def test_spoken_request_is_executed_in_sim_and_the_report_spoken(tmp_path):
     pytest.importorskip("pocketsphinx", reason="pip install 'omniact-sdk[speech]'")
     from omniact_sdk.commands.run import transcribe
     from omniact_sdk.speech import EspeakTTS, WavSpeechOut
-    from omniact_sdk.tasks.loader import load_suite
-    from omniact_sdk.tasks.runner import TaskRunner
+    from omniact_bench.tasks.loader import load_suite
+    from omniact_bench.tasks.runner import TaskRunner
 
     suite = load_suite()
     task = suite.task("n-l3-rain-umbrella")

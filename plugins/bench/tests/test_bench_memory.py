@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
-from omniact_sdk.bench.memory import build_trace, DEFAULTS
-from omniact_sdk.bench.memory_cases import default_cases
+from omniact_bench.benchmarks.memory import build_trace, DEFAULTS
+from omniact_bench.benchmarks.memory_cases import default_cases
 from omniact_sdk.cli import main as cli
 from omniact_sdk.memory import EstimatingTokenCounter
 

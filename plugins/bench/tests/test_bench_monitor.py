@@ -12,7 +12,7 @@ pytestmark = pytest.mark.sim
 
 def test_bench_smoke(tmp_path: Path) -> None:
     pytest.importorskip("omniact_sim_mujoco")
-    from omniact_sdk.bench.monitor import main
+    from omniact_bench.benchmarks.monitor import main
 
     assert main(["--quick", "--limit", "2", "--no-live", "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "monitor_quick.json").read_text())
@@ -23,11 +23,11 @@ def test_bench_smoke(tmp_path: Path) -> None:
 
 
 def test_trial_files_are_data(tmp_path: Path) -> None:
-    from omniact_sdk.bench.monitor_cases import load_trials, write_builtin
+    from omniact_bench.benchmarks.monitor_cases import load_trials, write_builtin
 
     paths = write_builtin(tmp_path)
     ext = load_trials(next(p for p in paths if p.name == "monitor_extended.json"))
     assert len(ext.trials) >= 200
     assert len({(t.item, t.target) for t in ext.trials}) > 5 and len({t.lighting for t in ext.trials}) > 10
-    shipped = Path(__file__).parents[2] / "benchmarks" / "trials" / "monitor_balanced20.json"
+    shipped = Path(__file__).parents[3] / "benchmarks" / "trials" / "monitor_balanced20.json"
     assert load_trials(shipped).model_dump() == load_trials(tmp_path / "monitor_balanced20.json").model_dump()

@@ -40,7 +40,7 @@ def sim_rig(world: "SimWorld", cameras: Sequence[str] = ("front", "side", "wrist
 def _frames(images: dict[str, Any], sim_time: float) -> dict[str, Any]:
     import time as _time
 
-    from ..hal.camera import Frame
+    from omniact_sdk.hal.camera import Frame
 
     now = _time.monotonic()
     return {c: Frame(image=im, timestamp=now, camera=c, sim_time=sim_time) for c, im in images.items()}
@@ -127,8 +127,8 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
     from omniact_sim_mujoco.perturb import Perturbation
     from omniact_sim_mujoco.world import SimWorld
 
-    from ..engine import Executor, ExecutorSettings
-    from ..skills import SkillRegistry
+    from omniact_sdk.engine import Executor, ExecutorSettings
+    from omniact_sdk.skills import SkillRegistry
 
     world = SimWorld.tabletop(trial.seed, realtime_factor=1.0)
     devices = sim_rig(world, cameras, width, height)

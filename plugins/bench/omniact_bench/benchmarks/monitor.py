@@ -56,9 +56,9 @@ def _scores(rows: list[dict[str, Any]], name: str) -> dict[str, Any]:
 
 
 def _monitors(args: argparse.Namespace) -> dict[str, Callable[[Any], Any]]:
-    from ..monitors.cascade import CascadeMonitor
-    from ..monitors.fast import FastMonitor
-    from ..monitors.vlm import VLMMonitor
+    from omniact_sdk.monitors.cascade import CascadeMonitor
+    from omniact_sdk.monitors.fast import FastMonitor
+    from omniact_sdk.monitors.vlm import VLMMonitor
 
     out: dict[str, Callable[[Any], Any]] = {"fast": lambda cal: FastMonitor(cal)}
     if args.vlm_url:
@@ -87,7 +87,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="omniact bench monitor", description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="8 trials, 3 of them live (CI smoke, under a minute or two)")
     p.add_argument("--set", choices=["extended", "balanced20"], default="extended", help="built-in trial set")
-    p.add_argument("--trials", help="a trial file (JSON, see omniact_sdk/bench/monitor_cases.py)")
+    p.add_argument("--trials", help="a trial file (JSON, see omniact_bench/benchmarks/monitor_cases.py)")
     p.add_argument("--out", default="benchmarks/results", help="results folder")
     p.add_argument("--rate", type=float, default=10.0, help="monitor rate of the live runs (Hz)")
     p.add_argument("--no-live", action="store_true", help="skip the live preemption runs")
@@ -106,7 +106,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     ts, fname = _select(args)
     trials = ts.trials[: args.limit] if args.limit else ts.trials
     monitors = _monitors(args)
-    from ..monitors.base import WatchTask
+    from omniact_sdk.monitors.base import WatchTask
 
     rows: list[dict[str, Any]] = []
     t_all = time.perf_counter()
@@ -140,7 +140,7 @@ def main(argv: Optional[list[str]] = None) -> int:
               f"{row['fast_ms'] or 0:6.1f} ms {mark}", flush=True)
     live: list[dict[str, Any]] = []
     if not args.no_live:
-        from ..monitors.fast import FastMonitor
+        from omniact_sdk.monitors.fast import FastMonitor
 
         for trial in [t for t in trials if t.preempt]:
             res = sim.run_live_trial(trial, ts.cameras, ts.width, ts.height, args.rate, lambda cal: FastMonitor(cal))

@@ -25,8 +25,8 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from typing import Any, Optional
 
-DATA = Path(__file__).resolve().parents[2] / "tests" / "planners" / "data" / "requests.json"
-SPLITS = Path(__file__).resolve().parents[2] / "benchmarks" / "data" / "planner"
+DATA = Path(__file__).resolve().parents[4] / "tests" / "planners" / "data" / "requests.json"
+SPLITS = Path(__file__).resolve().parents[4] / "benchmarks" / "data" / "planner"
 _FALLBACK = [
     "Pick up the pillbox from the tray and put it into the basket.",
     "Set the water heater's target temperature to 55°C.",
@@ -53,7 +53,7 @@ def _ms(values: list[float]) -> dict[str, float]:
 
 
 def bench_matching(registry: Any, requests: list[str], repeats: int) -> dict[str, float]:
-    from ..planners.intent import IntentPlanner
+    from omniact_sdk.planners.intent import IntentPlanner
 
     planner = IntentPlanner()
     planner.parse(requests[0], registry)  # compile once, as a deployment does at start
@@ -68,9 +68,9 @@ def bench_matching(registry: Any, requests: list[str], repeats: int) -> dict[str
 
 def bench_intent_steps(registry: Any, requests: list[str], repeats: int) -> dict[str, float]:
     """Per-step cost of the intent planner's loop after parsing (feedback absorb + next call + report)."""
-    from ..actions import CallOutcome, SkillResult, StepFeedback
-    from ..planners.base import PlanningContext
-    from ..planners.intent import IntentPlanner
+    from omniact_sdk.actions import CallOutcome, SkillResult, StepFeedback
+    from omniact_sdk.planners.base import PlanningContext
+    from omniact_sdk.planners.intent import IntentPlanner
 
     planner = IntentPlanner()
     times = []
@@ -115,11 +115,11 @@ class _Instant(BaseHTTPRequestHandler):
 
 def bench_llm_steps(registry: Any, steps: int) -> dict[str, float]:
     """LLM planner per step minus the time inside the HTTP call (the model's time)."""
-    from ..actions import CallOutcome, SkillCall, SkillResult, StepFeedback
-    from ..models import OpenAIChatClient
-    from ..planners.base import PlanningContext
-    from ..planners.llm import LLMPlanner
-    from ..planners.world import default_world
+    from omniact_sdk.actions import CallOutcome, SkillCall, SkillResult, StepFeedback
+    from omniact_sdk.models import OpenAIChatClient
+    from omniact_sdk.planners.base import PlanningContext
+    from omniact_sdk.planners.llm import LLMPlanner
+    from omniact_sdk.planners.world import default_world
 
     step = {"current_step_analysis": {"visual_state": "", "task_progress": "", "next_action_reasoning": ""},
             "next_step": {"step_number": 1, "agent": "", "location": "", "action": "navigate_to",
@@ -152,8 +152,8 @@ def bench_llm_steps(registry: Any, steps: int) -> dict[str, float]:
 
 def deployment_names(config: str) -> tuple[Any, dict[str, list[str]]]:
     """Skills and world names of a started deployment: what ``omniact run`` plans with."""
-    from ..config import load_deployment
-    from ..runtime import Runtime
+    from omniact_sdk.config import load_deployment
+    from omniact_sdk.runtime import Runtime
 
     runtime = Runtime(load_deployment(config)).start()
     try:
@@ -165,7 +165,7 @@ def deployment_names(config: str) -> tuple[Any, dict[str, list[str]]]:
 def bench_understanding(registry: Any, world: dict[str, list[str]], splits: list[str], *,
                         limit: Optional[int] = None, progress: bool = True) -> dict[str, Any]:
     """Each split with the full planner and with templates only; per-case outcomes."""
-    from ..planners.intent import IntentPlanner
+    from omniact_sdk.planners.intent import IntentPlanner
     from .planner_eval import evaluate_planner, load_cases, summarize
 
     out: dict[str, Any] = {}
@@ -210,11 +210,11 @@ def main(argv: Optional[list[str]] = None) -> int:
         splits = ["dev", "heldout"] if args.split == "all" else [args.split]
         understanding = bench_understanding(registry_u, world, splits, limit=40 if args.quick else None)
     if args.skills == "installed":
-        from ..plugins import PluginHost
+        from omniact_sdk.plugins import PluginHost
 
         registry = PluginHost().skills()
     else:
-        from ..planners.standins import standin_registry
+        from omniact_sdk.planners.standins import standin_registry
 
         registry = standin_registry()
     requests = _requests()

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 
 if TYPE_CHECKING:
-    from ..skills import SkillRegistry
+    from omniact_sdk.skills import SkillRegistry
 
 OUTCOMES = ("exact", "asked", "incomplete", "wrong")
 _ARTICLES = re.compile(r"\b(the|a|an|my|our)\b")
@@ -76,7 +76,7 @@ class ParamKinds:
 
 
 def param_kinds(registry: "SkillRegistry") -> dict[str, ParamKinds]:
-    from ..planners.intent.fields import skill_fields
+    from omniact_sdk.planners.intent.fields import skill_fields
 
     out: dict[str, ParamKinds] = {}
     for skill in registry:
@@ -176,8 +176,8 @@ def evaluate_planner(make_planner: Any, cases: Sequence[Mapping[str, Any]], regi
                      world: Mapping[str, Sequence[str]], *, memory_context: str = "",
                      progress: Any = None) -> list[CaseResult]:
     """Plan every case with a fresh planner (dry run) and classify the result."""
-    from ..planners.dry_run import dry_run
-    from ..planners.errors import PlannerError
+    from omniact_sdk.planners.dry_run import dry_run
+    from omniact_sdk.planners.errors import PlannerError
 
     kinds = param_kinds(registry)
     synonyms = same_entry(world)

@@ -1,5 +1,5 @@
-"""``omniact bench NAME [options]``: run a core benchmark (a module in
-:mod:`omniact_sdk.bench` with ``main(argv) -> int``); options go to it."""
+"""``omniact bench NAME [options]``: run a benchmark (a module in
+:mod:`omniact_bench.benchmarks` with ``main(argv) -> int``); options go to it."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ import argparse
 import importlib
 import pkgutil
 
-HELP = "run a benchmark of the core (omniact bench NAME --help for its options)"
+HELP = "run a benchmark (omniact bench NAME --help for its options)"
 
 
 def available() -> list[str]:
-    from .. import bench
+    from .. import benchmarks as bench
 
     return sorted(m.name for m in pkgutil.iter_modules(bench.__path__)
                   if not m.name.startswith("_") and not m.name.endswith("_cases"))
@@ -32,5 +32,5 @@ def run(args: argparse.Namespace) -> int:
     if args.name not in names:
         print(f"omniact bench: unknown benchmark {args.name!r}; available: {', '.join(names) or 'none'}")
         return 2
-    module = importlib.import_module(f"omniact_sdk.bench.{args.name}")
+    module = importlib.import_module(f"omniact_bench.benchmarks.{args.name}")
     return int(module.main(list(args.options)) or 0)

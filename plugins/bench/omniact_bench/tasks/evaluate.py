@@ -79,7 +79,7 @@ def evaluate(task: Task, run: Any = None, oracle_state: Any = None,
     ``run``: the run's ``run.json`` dict (optionally with ``"steps"``, the
     records of ``steps.jsonl``) or None. ``oracle_state``: the final
     ``OracleState`` (or its dict). ``device_states``: normalised device
-    snapshots by name (:func:`omniact_sdk.tasks.setup.snapshot_devices`).
+    snapshots by name (:func:`omniact_bench.tasks.setup.snapshot_devices`).
     ``tool_calls``: answered calls (``CallRecord``, ``CallOutcome`` dumps with a
     ``step``); None: taken from ``run["steps"]``. ``spoken``: what the robot
     said; None: the messages of OK ``speak`` calls plus ``run["final_report"]``.

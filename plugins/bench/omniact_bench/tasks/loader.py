@@ -10,7 +10,7 @@ from typing import Any, Optional, Union
 
 from pydantic import ValidationError
 
-from ..errors import OmniActError
+from omniact_sdk.errors import OmniActError
 from .schema import Suite
 
 __all__ = ["DEFAULT_SUITE", "SuiteError", "load_suite", "parse_suite"]

@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 
+from omniact_sdk.trace import read_steps
+
 __all__ = ["CallRecord", "calls_from_steps", "load_run", "norm", "read_steps", "spoken_from_calls", "to_plain"]
 
 #: Skill aliases a trace may carry instead of the canonical name.
@@ -61,24 +63,6 @@ def to_plain(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [to_plain(v) for v in value]
     return getattr(value, "value", value) if type(value).__module__ != "builtins" else value
-
-
-def read_steps(run_dir: Union[str, Path]) -> list[dict[str, Any]]:
-    """The records of ``RUN_DIR/steps.jsonl`` (a missing file: no steps; a torn
-    last line from a crash is skipped)."""
-    path = Path(run_dir) / "steps.jsonl"
-    if not path.is_file():
-        return []
-    out = []
-    for line in path.read_text(encoding="utf-8").splitlines():
-        line = line.strip()
-        if not line:
-            continue
-        try:
-            out.append(json.loads(line))
-        except ValueError:
-            continue
-    return out
 
 
 def load_run(run_dir: Union[str, Path]) -> dict[str, Any]:

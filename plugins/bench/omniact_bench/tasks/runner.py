@@ -31,7 +31,7 @@ from .schema import Suite, Task
 from .setup import prepare_run, snapshot_devices
 
 if TYPE_CHECKING:
-    from ..agent import AgentEvent, RunResult
+    from omniact_sdk.agent import AgentEvent, RunResult
 
 log = logging.getLogger("omniact.tasks.runner")
 
@@ -61,21 +61,16 @@ class RunRecord:
                 "wall_s": round(self.wall_s, 3), "final_report": self.final_report}
 
 
-def _devices_for(platform: str, world_key: str) -> dict[str, Any]:
-    cam = {"width": 320, "height": 240}
-    if platform == "manipulation":
-        return {
-            "arm": {"driver": "sim_mujoco.arm", "config": {"world": world_key}},
-            "gripper": {"driver": "sim_mujoco.gripper", "config": {"world": world_key}},
-            "front": {"driver": "sim_mujoco.camera", "config": {"world": world_key, "camera": "front", **cam}},
-            "side": {"driver": "sim_mujoco.camera", "config": {"world": world_key, "camera": "side", **cam}},
-            "wrist": {"driver": "sim_mujoco.camera", "config": {"world": world_key, "camera": "wrist", **cam}},
-        }
-    return {
-        "base": {"driver": "sim_mujoco.base", "config": {"world": world_key}},
-        "head": {"driver": "sim_mujoco.camera",
-                 "config": {"world": world_key, "scene": "home", "camera": "base_camera", **cam}},
-    }
+#: Which world of the embedded deployment a platform's devices live in.
+WORLD_OF = {"manipulation": "desk", "navigation": "home"}
+
+
+def _embedded() -> dict[str, Any]:
+    from omniact_sdk.config import load_deployment
+
+    from ..plugin import EMBEDDED
+
+    return load_deployment(EMBEDDED).model_dump()
 
 
 class TaskRunner:
@@ -112,21 +107,23 @@ class TaskRunner:
 
     # -- one run ----------------------------------------------------------------
     def deployment(self, task: Task, world_key: str, prefix: str) -> Any:
-        from ..config import parse_deployment
+        """The embedded deployment, cut to the task's platform: its devices move to the
+        run's own world, MQTT goes to the runner's broker under the run's topics."""
+        from omniact_sdk.config import parse_deployment
 
-        data: dict[str, Any] = {
-            "name": f"suite-{self.suite.name}",
-            "devices": _devices_for(task.platform, world_key),
-            "settings": {
-                "mqtt": {"url": self._broker.url, "discovery_prefix": f"{prefix}_ha",
-                         "zigbee2mqtt_base_topic": f"{prefix}_z2m",
-                         # "turn on the light" at the UR5e desk means its reading light (paper setup)
-                         **({"default_light": "Reading Desk Light"} if task.platform == "manipulation" else {})},
-                "web_tools": {"provider": "offline"},
-            },
-            "planner": {"name": "open_loop" if self.config == "open_loop" else "intent"},
-            "memory": dict(self.memory),
-        }
+        data = _embedded()
+        data["name"] = f"suite-{self.suite.name}"
+        data["devices"] = {name: {**d, "config": {**d["config"], "world": world_key}}
+                           for name, d in data["devices"].items() if d["config"].get("world") == WORLD_OF[task.platform]}
+        mqtt = {k: v for k, v in data["settings"].get("mqtt", {}).items()
+                if k not in ("simulate_devices", "embedded_port")}  # the runner brings its own household and broker
+        if task.platform != "manipulation":
+            mqtt.pop("default_light", None)  # the desk's reading light is the default at the UR5e desk only
+        data["settings"]["mqtt"] = {**mqtt, "url": self._broker.url, "discovery_prefix": f"{prefix}_ha",
+                                    "zigbee2mqtt_base_topic": f"{prefix}_z2m"}
+        if self.config == "open_loop":
+            data["planner"] = {"name": "open_loop"}
+        data["memory"] = dict(self.memory)
         if self.monitor_section is not None:
             data["monitor"] = self.monitor_section
         return parse_deployment(data, source=f"suite {self.suite.name} task {task.id}")
@@ -138,7 +135,7 @@ class TaskRunner:
         from omniact_sim_mujoco.registry import default_registry
         from omniact_sim_mujoco.world import SimWorld
 
-        from ..session import Session
+        from omniact_sdk.session import Session
 
         if self._broker is None:
             raise RuntimeError("use TaskRunner as a context manager")

@@ -15,8 +15,8 @@ pytest.importorskip("numpy")
 
 
 def test_quick_planner_benchmark_scores_both_splits(tmp_path):
-    from omniact_sdk.bench.planner import main
-    from omniact_sdk.bench.planner_eval import OUTCOMES
+    from omniact_bench.benchmarks.planner import main
+    from omniact_bench.benchmarks.planner_eval import OUTCOMES
 
     assert main(["--quick", "--out", str(tmp_path)]) == 0
     result = json.loads((tmp_path / "planner.json").read_text())

@@ -12,7 +12,7 @@ pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
 
 def test_quick_task_benchmark_writes_results(tmp_path, capsys):
-    from omniact_sdk.bench.tasks import main
+    from omniact_bench.benchmarks.tasks import main
 
     assert main(["--quick", "--out", str(tmp_path)]) == 0
     result = json.loads((tmp_path / "tasks_quick.json").read_text())

@@ -7,7 +7,7 @@ from typing import Any
 import pytest
 
 from omniact_sdk.actions import CallOutcome, ResultCode, SkillCall, SkillResult
-from omniact_sdk.tasks import CallRecord, Task, evaluate
+from omniact_bench.tasks import CallRecord, Task, evaluate
 
 
 def _task(subtasks: list[dict[str, Any]], success: list[dict[str, Any]] = (), **kw: Any) -> Task:
@@ -201,7 +201,7 @@ def test_score_is_json() -> None:
 def test_a_run_folder_scores_through_load_run(tmp_path: Any) -> None:
     import json
 
-    from omniact_sdk.tasks import load_run
+    from omniact_bench.tasks import load_run
 
     steps = [{"step_number": 1, "outcomes": [
         CallOutcome(call=SkillCall(action="speak", parameters={"message": "The umbrella is not at the entrance."}),
@@ -214,7 +214,7 @@ def test_a_run_folder_scores_through_load_run(tmp_path: Any) -> None:
 
 
 def test_a_checklist_read_aloud_is_not_a_presence_claim():
-    from omniact_sdk.tasks.evaluate import _claims
+    from omniact_bench.tasks.evaluate import _claims
 
     said = ["Leaving the house: lock the door; take an umbrella if rain is forecast. The umbrella is not at the entrance."]
     assert _claims(said, ["umbrella"], presence=True) == {False}

@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 
 from omniact_sdk.skills import SkillContext
-from omniact_sdk.tasks import CallRecord, evaluate, load_suite, prepare_run
+from omniact_bench.tasks import CallRecord, evaluate, load_suite, prepare_run
 
 # MuJoCo picks its GL backend when first imported: EGL (headless) must be chosen before.
 os.environ.setdefault("MUJOCO_GL", "egl")

@@ -6,9 +6,9 @@ from typing import Any
 
 import pytest
 
-from omniact_sdk.tasks import Task, prepare_run, snapshot_devices
-from omniact_sdk.tasks.schema import InitialConditions
-from omniact_sdk.tasks.setup import apply_device_states, build_scene
+from omniact_bench.tasks import Task, prepare_run, snapshot_devices
+from omniact_bench.tasks.schema import InitialConditions
+from omniact_bench.tasks.setup import apply_device_states, build_scene
 
 sim = pytest.importorskip("omniact_sim_mujoco")
 iot = pytest.importorskip("omniact_iot_mqtt")

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from omniact_sdk.tasks import SuiteError, load_suite
-from omniact_sdk.tasks.schema import CallMade, DeviceState, SpokenFact, SpokenPresence
+from omniact_bench.tasks import SuiteError, load_suite
+from omniact_bench.tasks.schema import CallMade, DeviceState, SpokenFact, SpokenPresence
 
 PAPER = {
     "Pick up the pillbox from the tray and put it into the basket.",
@@ -135,9 +135,9 @@ def test_docs_cover_every_key_and_predicate() -> None:
     """docs/tasks.md documents every field of the format, so it cannot drift."""
     from typing import get_args
 
-    from omniact_sdk.tasks import schema
+    from omniact_bench.tasks import schema
 
-    doc = (Path(__file__).resolve().parents[2] / "docs" / "tasks.md").read_text(encoding="utf-8")
+    doc = (Path(__file__).resolve().parents[4] / "docs" / "tasks.md").read_text(encoding="utf-8")
     for model in (schema.Task, schema.InitialConditions, schema.RunSpec, schema.DeviceFault, schema.SimPerturbation):
         for key in model.model_fields:
             assert f"`{key}`" in doc, f"docs/tasks.md does not mention {model.__name__}.{key}"

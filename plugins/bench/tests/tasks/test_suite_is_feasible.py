@@ -12,8 +12,8 @@ from typing import Any
 import pytest
 
 from omniact_sdk.skills import SkillContext
-from omniact_sdk.tasks import CallRecord, Task, evaluate, load_suite, prepare_run
-from omniact_sdk.tasks.schema import BaseAt, CallMade, ObjectAt, SpokenPresence
+from omniact_bench.tasks import CallRecord, Task, evaluate, load_suite, prepare_run
+from omniact_bench.tasks.schema import BaseAt, CallMade, ObjectAt, SpokenPresence
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
 pytest.importorskip("mujoco")

@@ -8,9 +8,9 @@ from typing import Any
 
 import pytest
 
-from omniact_sdk.tasks import load_suite, prepare_run, snapshot_devices
-from omniact_sdk.tasks.records import norm
-from omniact_sdk.tasks.schema import (PERTURBATION_KINDS, BaseAt, CallMade, DeviceState, ObjectAt, SimPerturbation,
+from omniact_bench.tasks import load_suite, prepare_run, snapshot_devices
+from omniact_bench.tasks.records import norm
+from omniact_bench.tasks.schema import (PERTURBATION_KINDS, BaseAt, CallMade, DeviceState, ObjectAt, SimPerturbation,
                                       SpokenPresence)
 
 pytest.importorskip("omniact_sim_mujoco")
@@ -62,7 +62,7 @@ def test_objects_containers_and_places_exist(suite) -> None:  # type: ignore[no-
 
 
 def test_devices_and_attributes_exist(suite) -> None:  # type: ignore[no-untyped-def]
-    from omniact_sdk.tasks.evaluate import find_device
+    from omniact_bench.tasks.evaluate import find_device
 
     for task in suite.tasks:
         for i in range(len(task.runs)):

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from omniact_sdk.tasks import load_suite
-from omniact_sdk.tasks.schema import Suite
+from omniact_bench.tasks import load_suite
+from omniact_bench.tasks.schema import Suite
 
-NATURAL = Path(str(resources.files("omniact_sdk.tasks").joinpath("data", "suite_natural.json")))
+NATURAL = Path(str(resources.files("omniact_bench.tasks").joinpath("data", "suite_natural.json")))
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,1 @@
+"""``omniact demo`` and ``omniact bench``, registered through ``omniact_register_commands``."""
