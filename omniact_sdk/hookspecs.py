@@ -10,8 +10,10 @@ Implement a hook with the public marker::
     def omniact_register_skills(register):
         register(PickAndPlace())
 
-All hooks are called by keyword and take a single ``register`` callback, so one
-plugin may contribute any number of items. ``register`` raises
+Hooks are called by keyword. The ``omniact_register_*`` hooks take a single
+``register`` callback, so one plugin may contribute any number of items; the
+``firstresult`` hooks (one provider answers, e.g. the monitor calibration)
+return a value, and the first non-None one wins. ``register`` raises
 :class:`omniact_sdk.errors.DuplicateNameError` when a name is already taken; a
 plugin whose hook raises is reported and none of its items from that hook are
 kept (in strict mode the error propagates).
@@ -19,7 +21,7 @@ kept (in strict mode the error propagates).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
 import pluggy
 
@@ -28,6 +30,7 @@ if TYPE_CHECKING:
 
     from .hal.device import Device
     from .runtime import Runtime
+    from .simulation import Simulator
     from .skills import Skill
 
 _hookspec = pluggy.HookspecMarker("omniact")
@@ -42,6 +45,8 @@ RegisterFactory = Callable[[str, Callable[..., Any]], None]
 #: ``register(name, command)``: ``command`` is a module (or an object, or a dotted
 #: module path) with ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``.
 RegisterCommand = Callable[[str, Any], None]
+#: ``register(name, simulator)``: a :class:`~omniact_sdk.simulation.Simulator`.
+RegisterSimulator = Callable[[str, "Simulator"], None]
 #: ``register(name, path)``: a deployment file that ``--config NAME`` selects.
 RegisterDeployment = Callable[[str, "Path | str"], None]
 
@@ -81,6 +86,18 @@ def omniact_register_drivers(register: RegisterDriver) -> None:
     """
 
 
+@_hookspec
+def omniact_register_simulators(register: RegisterSimulator) -> None:
+    """Contribute a simulator that task suites and benchmarks can run on.
+
+    :param register: call ``register(name, simulator)``; ``simulator``
+        implements :class:`omniact_sdk.simulation.Simulator` (fresh seeded
+        worlds per platform, its perturbation kinds, the ground-truth oracle).
+
+    Since 0.2.
+    """
+
+
 # -- execution ---------------------------------------------------------------
 
 
@@ -92,6 +109,20 @@ def omniact_register_monitors(register: RegisterFactory) -> None:
         returns an object implementing :class:`omniact_sdk.monitors.Monitor`.
 
     Since 0.1.
+    """
+
+
+@_hookspec(firstresult=True)
+def omniact_monitor_calibration(runtime: Runtime) -> Optional[Mapping[str, Any]]:
+    """The scene calibration of a started deployment's cameras (regions per
+    camera, object colours; the shape of
+    :class:`omniact_sdk.monitors.calibration.SceneCalibration`), for any monitor
+    whose factory takes a ``calibration`` keyword. The first non-None result
+    wins; a deployment's own ``[monitor] options.calibration`` overrides it.
+
+    :param runtime: the started :class:`~omniact_sdk.runtime.Runtime` (its devices are active).
+
+    Since 0.2.
     """
 
 

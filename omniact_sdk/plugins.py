@@ -250,6 +250,10 @@ class PluginHost:
         """CLI subcommands from ``omniact_register_commands``: {name: module, object or dotted path}."""
         return self._stable_items("omniact_register_commands", "command", _check_command)
 
+    def simulators(self) -> dict[str, Any]:
+        """Simulators from ``omniact_register_simulators``: {name: Simulator}."""
+        return self._stable_items("omniact_register_simulators", "simulator", _check_simulator)
+
     def deployments(self) -> dict[str, Path]:
         """Named deployment files from ``omniact_register_deployments``: {name: path}."""
         return {name: Path(path) for name, path in
@@ -292,6 +296,7 @@ class PluginHost:
             "planners": "omniact_register_planners",
             "model_clients": "omniact_register_model_clients",
             "commands": "omniact_register_commands",
+            "simulators": "omniact_register_simulators",
             "deployments": "omniact_register_deployments",
         }
         for kind, hook_name in kinds.items():
@@ -311,6 +316,12 @@ def _check_command(name: str, command: Any) -> None:
     if missing:
         raise TypeError(f"command {name!r}: missing {', '.join(missing)} (give a module defining HELP, "
                         "add_arguments(parser) and run(args), or its dotted path)")
+
+
+def _check_simulator(name: str, simulator: Any) -> None:
+    missing = [a for a in ("perturbation_kinds", "platforms", "open_world") if not hasattr(simulator, a)]
+    if missing:
+        raise TypeError(f"simulator {name!r}: missing {', '.join(missing)} (see omniact_sdk.simulation.Simulator)")
 
 
 def _check_path(name: str, path: Any) -> None:

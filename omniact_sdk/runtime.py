@@ -13,7 +13,8 @@ was started is stopped even when a later step fails.
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING, Any, Callable, Optional
+import inspect
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
 from .config import Deployment
 from .errors import ConfigError, OmniActError
@@ -149,9 +150,23 @@ class Runtime:
         section = self.deployment.planner
         return self._component("planner", self.host.planners(), name or section.name, {**section.options, **options})
 
+    def monitor_calibration(self) -> Optional[Mapping[str, Any]]:
+        """The calibration a plugin provides for this deployment's cameras
+        (``omniact_monitor_calibration``, first answer wins), or None."""
+        return self.host.pm.hook.omniact_monitor_calibration(runtime=self)
+
     def make_monitor(self, name: Optional[str] = None, **options: Any) -> Any:
+        """The deployment's monitor. A monitor whose factory takes a ``calibration``
+        keyword gets the one a plugin provides, unless the options give their own."""
         section = self.deployment.monitor
-        return self._component("monitor", self.host.monitors(), name or section.name, {**section.options, **options})
+        name = name or section.name
+        table = self.host.monitors()
+        opts = {**section.options, **options}
+        if name in table and "calibration" not in opts and _takes(table[name], "calibration"):
+            calibration = self.monitor_calibration()
+            if calibration is not None:
+                opts["calibration"] = calibration
+        return self._component("monitor", table, name, opts)
 
     def make_memory(self, **overrides: Any) -> Any:
         """Open the deployment's memory (``[memory]``) and share it as
@@ -168,3 +183,13 @@ class Runtime:
             raise ConfigError(f"memory: {exc}") from None
         self.resources["memory"] = memory
         return memory
+
+
+def _takes(factory: Callable[..., Any], keyword: str) -> bool:
+    """Whether ``factory`` names ``keyword`` as a parameter (``**options`` alone does not count)."""
+    try:
+        params = inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        return False
+    p = params.get(keyword)
+    return p is not None and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)

@@ -62,7 +62,7 @@ class Session:
             self.memory.add_skill_priors(rt.registry)
             planner = self._planner_arg
             self.planner = rt.make_planner(planner) if planner is None or isinstance(planner, str) else planner
-            monitor = self._make_monitor(rt) if self._monitor_on else None
+            monitor = rt.make_monitor() if self._monitor_on else None
             config = section(rt.settings, "executor", ExecutorSettings)
             if not self._monitor_on:
                 config = config.model_copy(update={"watch": False, "verify": False})
@@ -75,19 +75,6 @@ class Session:
             rt.close()
             raise
         return self
-
-    def _make_monitor(self, rt: Runtime) -> Any:
-        """The deployment's monitor; a pixel tier without a calibration of its own
-        gets the one a plugin published for this deployment's cameras."""
-        section_ = self.deployment.monitor
-        options = dict(section_.options)
-        published = rt.resources.get("monitor_calibration")
-        if published is not None:
-            if section_.name == "fast":
-                options.setdefault("calibration", published)
-            elif section_.name == "cascade":
-                options["fast"] = {"calibration": published, **dict(options.get("fast") or {})}
-        return rt.make_monitor(**options)
 
     def handle(self, request: str, *, task_id: Optional[str] = None,
                config: Optional[dict[str, Any]] = None) -> RunResult:

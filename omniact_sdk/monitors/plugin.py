@@ -12,10 +12,10 @@ from typing import Any, Callable
 from ..plugins import hookimpl
 
 
-def fast(**options: Any) -> Any:
+def fast(calibration: Any = None, **options: Any) -> Any:
     from .fast import FastMonitor
 
-    return FastMonitor(**options)
+    return FastMonitor(calibration, **options)
 
 
 def vlm(**options: Any) -> Any:
@@ -24,9 +24,12 @@ def vlm(**options: Any) -> Any:
     return VLMMonitor(**options)
 
 
-def cascade(**options: Any) -> Any:
+def cascade(calibration: Any = None, **options: Any) -> Any:
+    """``calibration`` (e.g. the one a plugin provides) goes to the pixel tier unless ``fast`` has its own."""
     from .cascade import CascadeMonitor
 
+    if calibration is not None:
+        options["fast"] = {"calibration": calibration, **dict(options.get("fast") or {})}
     return CascadeMonitor.from_options(**options)
 
 

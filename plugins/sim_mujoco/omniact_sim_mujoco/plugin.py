@@ -50,12 +50,11 @@ class _Names:
             for key, names in scene_names(world.scene).items():
                 bucket = runtime.world.setdefault(key, [])
                 bucket.extend(n for n in names if n not in bucket)
-        self._publish_calibration(runtime)
 
-    @staticmethod
-    def _publish_calibration(runtime: Any) -> None:
-        """The static calibration of every tabletop camera device, for the pixel
-        monitor: ``runtime.resources["monitor_calibration"]`` (a dict)."""
+    @hookimpl
+    def omniact_monitor_calibration(self, runtime: Any) -> Any:
+        """The static calibration of every simulated camera device, for any monitor
+        that takes one (a dict; None without simulated cameras)."""
         from .drivers import SimCamera
 
         by_world: dict[int, tuple[Any, dict[str, str]]] = {}
@@ -70,7 +69,7 @@ class _Names:
             else:
                 merged["cameras"][name] = {"role": "fixed", "regions": {}}
         if not by_world and not merged["cameras"]:
-            return
+            return None
         from .calibration import scene_calibration
 
         for world, cams in by_world.values():
@@ -80,7 +79,7 @@ class _Names:
             dumped = cal.model_dump(mode="json")
             merged["cameras"].update(dumped["cameras"])
             merged["objects"].update(dumped["objects"])
-        runtime.resources["monitor_calibration"] = merged
+        return merged
 
 
 class _DriversAndNames(_Drivers, _Names):

@@ -3,6 +3,7 @@ the calls the executor answered, what was said, the oracle's state."""
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 from dataclasses import dataclass, field
@@ -13,8 +14,13 @@ from omniact_sdk.trace import read_steps
 
 __all__ = ["CallRecord", "calls_from_steps", "load_run", "norm", "read_steps", "spoken_from_calls", "to_plain"]
 
-#: Skill aliases a trace may carry instead of the canonical name.
-SKILL_ALIASES = {"control_ac": "control_air_conditioner"}
+@functools.lru_cache(maxsize=1)
+def skill_aliases() -> dict[str, str]:
+    """{alias: canonical name} (lower case) of every installed skill: a trace may
+    carry an alias (``control_AC``) where a task names the skill."""
+    from omniact_sdk.plugins import PluginHost
+
+    return {alias.lower(): skill.name.lower() for skill in PluginHost(strict=False).skills() for alias in skill.aliases}
 
 
 def norm(text: Any) -> str:
@@ -24,7 +30,7 @@ def norm(text: Any) -> str:
 
 def skill_key(name: str) -> str:
     key = name.strip().lower()
-    return SKILL_ALIASES.get(key, key)
+    return skill_aliases().get(key, key)
 
 
 @dataclass(frozen=True)

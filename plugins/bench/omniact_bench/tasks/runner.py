@@ -1,4 +1,4 @@
-"""Run suite tasks end to end on the simulator and score them.
+"""Run suite tasks end to end on a simulator and score them.
 
 One run = a fresh simulated world built from the run's scene (seed, initial
 conditions), its perturbations armed, a fresh simulated household in the run's
@@ -28,10 +28,11 @@ from typing import TYPE_CHECKING, Any, Callable, Optional
 from .evaluate import TaskScore, evaluate
 from .records import load_run
 from .schema import Suite, Task
-from .setup import prepare_run, snapshot_devices
+from .setup import find_simulator, prepare_run, snapshot_devices
 
 if TYPE_CHECKING:
     from omniact_sdk.agent import AgentEvent, RunResult
+    from omniact_sdk.simulation import Simulator
 
 log = logging.getLogger("omniact.tasks.runner")
 
@@ -80,7 +81,7 @@ class TaskRunner:
                  on_event: Optional[Callable[["AgentEvent"], None]] = None,
                  monitor: Optional[dict[str, Any]] = None, max_steps: int = 30,
                  speech_out: Optional[Callable[[str], Any]] = None,
-                 memory: Optional[dict[str, Any]] = None) -> None:
+                 memory: Optional[dict[str, Any]] = None, simulator: Optional["Simulator"] = None) -> None:
         if config not in CONFIGS:
             raise ValueError(f"unknown configuration {config!r}; choose one of {', '.join(CONFIGS)}")
         self.suite = suite
@@ -93,6 +94,7 @@ class TaskRunner:
         # The [memory] section; the default, a fresh in-memory store per run, keeps runs independent.
         self.memory = memory or {"backend": "memory"}
         self._broker: Any = None
+        self.simulator = simulator or find_simulator()  # the one a plugin registers (omniact_register_simulators)
 
     def __enter__(self) -> "TaskRunner":
         from omniact_iot_mqtt.embedded import EmbeddedBroker
@@ -132,8 +134,6 @@ class TaskRunner:
         """Run ``index`` of ``task``; ``request`` replaces the task's text (e.g. what
         speech recognition heard), scoring stays the task's."""
         from omniact_iot_mqtt.simulators import SimulatedHome
-        from omniact_sim_mujoco.registry import default_registry
-        from omniact_sim_mujoco.world import SimWorld
 
         from omniact_sdk.session import Session
 
@@ -142,17 +142,14 @@ class TaskRunner:
         t0 = time.monotonic()
         setup = prepare_run(task, index)
         tag = uuid.uuid4().hex[:8]
-        world_key = f"task-{task.id}-{index}-{tag}"
-        world = SimWorld(setup.scene(), seed=setup.seed)
-        registry = default_registry()
-        registry.put(world_key, world)
-        home = SimulatedHome(self._broker.url, devices=setup.devices(), discovery_prefix=f"r{tag}_ha",
-                             zigbee2mqtt_base_topic=f"r{tag}_z2m").start()
+        world = setup.open_world(self.simulator, key=f"task-{task.id}-{index}-{tag}")
         session: Optional[Session] = None
+        home: Any = None
         try:
+            home = SimulatedHome(self._broker.url, devices=setup.devices(), discovery_prefix=f"r{tag}_ha",
+                                 zigbee2mqtt_base_topic=f"r{tag}_z2m").start()
             setup.inject_faults(home)
-            setup.schedule(world)
-            session = Session(self.deployment(task, world_key, f"r{tag}"), monitor=self.config == "full",
+            session = Session(self.deployment(task, world.key, f"r{tag}"), monitor=self.config == "full",
                               runs_root=self.runs_root, on_event=self.on_event, max_steps=self.max_steps)
             session.start()
             if self.speech_out is not None:
@@ -166,8 +163,9 @@ class TaskRunner:
         finally:
             if session is not None:
                 session.close()
-            home.stop()
-            registry.discard(world_key)
+            if home is not None:
+                home.stop()
+            world.close()
         return RunRecord(task_id=task.id, platform=task.platform, level=task.level, run=index,
                          perturbed=setup.perturbed, config=self.config, score=score, outcome=result.outcome,
                          run_dir=result.run_dir, wall_s=time.monotonic() - t0, final_report=result.final_report)

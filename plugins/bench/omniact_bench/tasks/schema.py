@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 __all__ = [
     "CallMade", "DeviceFault", "DeviceState", "GripperEmpty", "InitialConditions", "ObjectAt", "BaseAt",
     "Predicate", "RunSpec", "SimPerturbation", "SpokenFact", "SpokenMentions", "SpokenPresence", "SubTask",
-    "Suite", "Task", "WorldNames", "PERTURBATION_KINDS",
+    "Suite", "Task", "WorldNames",
 ]
 
 Platform = Literal["manipulation", "navigation"]
@@ -165,16 +165,12 @@ class SubTask(_Closed):
 
 # -- initial conditions and perturbations -------------------------------------------------------
 
-#: The simulator's perturbation kinds (omniact_sim_mujoco.perturb); a test keeps them in step.
-PERTURBATION_KINDS = ("remove_object", "slip_after_lift", "displace_before_grasp", "missing_at_start",
-                      "block_corridor", "camera_noise", "lighting_change")
-
-
 class SimPerturbation(_Closed):
-    """A simulator perturbation: the fields of ``omniact_sim_mujoco.perturb.Perturbation``."""
+    """A simulator perturbation. ``kind`` is one of the simulator's own
+    (``Simulator.perturbation_kinds``): checked when a run arms it, since the
+    suite is data and the simulator a plugin."""
 
-    kind: Literal["remove_object", "slip_after_lift", "displace_before_grasp", "missing_at_start",
-                  "block_corridor", "camera_noise", "lighting_change"]
+    kind: str = Field(min_length=1, pattern=r"^[a-z_]+$")
     target: str = ""
     phase: Optional[str] = None
     skill: str = ""
@@ -182,6 +178,13 @@ class SimPerturbation(_Closed):
     delay: float = Field(default=0.0, ge=0)
     magnitude: Optional[float] = None
     use_default_phase: bool = True
+
+    @field_validator("kind")
+    @classmethod
+    def _not_a_device_fault(cls, v: str) -> str:
+        if v == "device_fault":
+            raise ValueError("device_fault takes device, fault and times (a DeviceFault)")
+        return v
 
 
 class DeviceFault(_Closed):
@@ -194,7 +197,8 @@ class DeviceFault(_Closed):
     times: int = Field(default=1, ge=1)
 
 
-Injection = Annotated[Union[SimPerturbation, DeviceFault], Field(discriminator="kind")]
+# Not a discriminated union: the simulator's kinds are open. extra="forbid" keeps the two apart.
+Injection = Union[DeviceFault, SimPerturbation]
 
 
 class InitialConditions(_Closed):

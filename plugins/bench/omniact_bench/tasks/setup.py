@@ -1,24 +1,23 @@
 """Turn a task's run into simulator set-up, and read device states back.
 
-The simulator and IoT plugins are imported inside the functions that need
-them, so loading and scoring a suite needs neither MuJoCo nor paho.
+The simulator is whichever plugin registers one (``omniact_register_simulators``);
+the IoT plugin is imported inside the functions that need it, so loading and
+scoring a suite needs neither MuJoCo nor paho.
 """
 
 from __future__ import annotations
 
 import random
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence, Union
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Optional, Sequence, Union
 
 from .records import norm
 from .schema import DeviceFault, InitialConditions, RunSpec, SimPerturbation, Task
 
 if TYPE_CHECKING:
-    from omniact_sim_mujoco.scene import HomeScene, TabletopScene
+    from omniact_sdk.simulation import SimulatedWorld, Simulator
 
-__all__ = ["RunSetup", "apply_device_states", "prepare_run", "snapshot_device", "snapshot_devices"]
-
-SCENE_OF = {"manipulation": "tabletop", "navigation": "home"}
+__all__ = ["RunSetup", "apply_device_states", "find_simulator", "prepare_run", "snapshot_device", "snapshot_devices"]
 
 
 @dataclass
@@ -33,28 +32,22 @@ class RunSetup:
     device_faults: list[DeviceFault] = field(default_factory=list)
 
     @property
-    def scene_kind(self) -> str:
-        return SCENE_OF[self.task.platform]
-
-    @property
     def perturbed(self) -> bool:
         return self.task.runs[self.index].perturbed
 
-    def scene(self) -> Union["TabletopScene", "HomeScene"]:
-        """The scene description with this run's seed and initial conditions."""
-        return build_scene(self.scene_kind, self.seed, self.initial)
-
-    def sim_perturbations(self) -> list[Any]:
-        """The simulator's ``Perturbation`` objects: absent objects first (fire at once), then the injections."""
-        from omniact_sim_mujoco.perturb import Perturbation
-
-        absent = [Perturbation(kind="missing_at_start", target=name) for name in self.initial.absent]
-        return absent + [Perturbation(**p.model_dump()) for p in self.perturbations]
-
-    def schedule(self, world: Any) -> None:
-        """Arm this run's perturbations on a ``SimWorld``."""
-        for p in self.sim_perturbations():
-            world.perturbations.schedule(p)
+    def open_world(self, simulator: Optional["Simulator"] = None, *, key: Optional[str] = None) -> "SimulatedWorld":
+        """A fresh simulated world for this run: the task's platform, the run's seed and
+        initial conditions, its perturbations armed. Close it (or use ``with``) when done."""
+        sim = simulator or find_simulator()
+        world = sim.open_world(self.task.platform, seed=self.seed, key=key,
+                               initial=self.initial.model_dump(include={"layout", "placements", "absent", "base_start"}))
+        try:
+            for p in self.perturbations:
+                world.schedule(p.model_dump())
+        except BaseException:
+            world.close()
+            raise
+        return world
 
     def devices(self) -> list[Any]:
         """The default simulated smart-home devices with this run's initial states."""
@@ -79,36 +72,21 @@ def prepare_run(task: Task, index: int) -> RunSetup:
                     device_faults=[i for i in run.inject if isinstance(i, DeviceFault)])
 
 
-# -- scenes -------------------------------------------------------------------------------------
+# -- the simulator --------------------------------------------------------------------------
 
 
-def build_scene(kind: str, seed: int, initial: InitialConditions) -> Union["TabletopScene", "HomeScene"]:
-    from omniact_sim_mujoco import scene as sc
+def find_simulator(name: Optional[str] = None) -> "Simulator":
+    """The simulator a plugin registers under ``name``; without a name, the only one."""
+    from omniact_sdk.plugins import PluginHost
 
-    if kind == "tabletop":
-        if initial.placements or initial.base_start:
-            raise ValueError("placements and base_start are for the home scene; the tabletop takes a layout")
-        layout = [tuple(item) for item in initial.layout] if initial.layout is not None else None
-        return sc.tabletop_scene(seed, layout)  # type: ignore[arg-type]
-    if initial.layout is not None:
-        raise ValueError("layout is for the tabletop scene; the home takes placements")
-    home = sc.home_scene(seed)
-    objects = list(home.objects)
-    rng = random.Random(f"placements:{seed}")
-    for name, support in sorted(initial.placements.items()):
-        i = next((k for k, o in enumerate(objects) if o.name == name), None)
-        if i is None:
-            raise ValueError(f"placements: no object {name!r} in the home; objects: {', '.join(o.name for o in objects)}")
-        f = home.furniture_named(support)
-        # Somewhere on the middle half of the top, so it neither hangs over an edge nor sits dead centre.
-        x = f.x + rng.uniform(-0.5, 0.5) * f.half[0]
-        y = f.y + rng.uniform(-0.5, 0.5) * f.half[1]
-        objects[i] = objects[i].model_copy(update={"x": round(x, 3), "y": round(y, 3), "support": support})
-    update: dict[str, Any] = {"objects": tuple(objects)}
-    if initial.base_start:
-        home.place(initial.base_start)
-        update["base_start"] = initial.base_start
-    return type(home).model_validate({**home.model_dump(), **update})
+    found = PluginHost().simulators()
+    if name is None and len(found) == 1:
+        return next(iter(found.values()))
+    if name in found:
+        return found[name]
+    known = ", ".join(sorted(found)) or "none (install omniact-sim-mujoco or another simulator plugin)"
+    what = f"no simulator {name!r}" if name else "several simulators; name one"
+    raise LookupError(f"{what}; registered: {known}")
 
 
 # -- device states ------------------------------------------------------------------------------

@@ -25,13 +25,12 @@ def _record(step: int, skill: str, params: dict[str, Any], result: Any) -> CallR
 def test_displaced_pillbox_fails_then_the_retry_succeeds() -> None:
     from omniact_sim_mujoco.drivers import SimArm, SimGripper
     from omniact_sim_mujoco.skills import PickAndPlace
-    from omniact_sim_mujoco.world import SimWorld
 
     task = load_suite().task("m-l1-pillbox-to-basket")
     setup = prepare_run(task, 1)
     assert setup.perturbed
-    with SimWorld(setup.scene(), seed=setup.seed) as world:
-        setup.schedule(world)
+    with setup.open_world() as run_world:
+        world = run_world.world
         arm, gripper = SimArm(world=world, name="arm"), SimGripper(world=world, name="gripper")
         for d in (arm, gripper):
             d.configure()
@@ -54,14 +53,13 @@ def test_displaced_pillbox_fails_then_the_retry_succeeds() -> None:
 def test_missing_umbrella_is_checked_at_the_entrance() -> None:
     from omniact_sim_mujoco.drivers import SimBase, SimCamera
     from omniact_sim_mujoco.skills import GetObservation, NavigateTo
-    from omniact_sim_mujoco.world import SimWorld
 
     suite = load_suite()
     task = suite.task("n-l3-rain-umbrella")
     setup = prepare_run(task, 1)
     assert setup.initial.absent == ["umbrella"]
-    with SimWorld(setup.scene(), seed=setup.seed) as world:
-        setup.schedule(world)
+    with setup.open_world() as run_world:
+        world = run_world.world
         base = SimBase(world=world, name="base")
         cam = SimCamera({"camera": "base_camera", "scene": "home"}, world=world, name="base_camera")
         for d in (base, cam):

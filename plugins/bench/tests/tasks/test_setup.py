@@ -7,8 +7,7 @@ from typing import Any
 import pytest
 
 from omniact_bench.tasks import Task, prepare_run, snapshot_devices
-from omniact_bench.tasks.schema import InitialConditions
-from omniact_bench.tasks.setup import apply_device_states, build_scene
+from omniact_bench.tasks.setup import apply_device_states, find_simulator
 
 sim = pytest.importorskip("omniact_sim_mujoco")
 iot = pytest.importorskip("omniact_iot_mqtt")
@@ -32,31 +31,17 @@ def test_run_overrides_merge_onto_the_task() -> None:
     assert r1.initial.devices == {"entrance light": {"state": "on", "brightness": 50}}
     assert r1.initial.placements == {"cup": "dining_table"} and r1.initial.base_start == "sofa"
     assert [p.kind for p in r1.perturbations] == ["lighting_change"] and r1.device_faults[0].fault == "ignore"
-    kinds = [p.kind for p in r1.sim_perturbations()]
-    assert kinds == ["missing_at_start", "lighting_change"]
+    assert r1.initial.absent == ["umbrella"]  # the simulator takes it out when it opens the world
     with pytest.raises(IndexError, match="has 2 run"):
         prepare_run(t, 2)
 
 
-def test_home_placements_and_start() -> None:
-    scene = build_scene("home", 3, InitialConditions(placements={"book": "sofa"}, base_start="kitchen"))
-    book = next(o for o in scene.objects if o.name == "book")
-    sofa = scene.furniture_named("sofa")
-    assert book.support == "sofa" and abs(book.x - sofa.x) <= sofa.half[0] and abs(book.y - sofa.y) <= sofa.half[1]
-    assert scene.base_start == "kitchen"
-    with pytest.raises(ValueError, match="no object 'teapot'"):
-        build_scene("home", 0, InitialConditions(placements={"teapot": "sofa"}))
-    with pytest.raises(KeyError):
-        build_scene("home", 0, InitialConditions(base_start="garage"))
-    with pytest.raises(ValueError, match="layout is for the tabletop"):
-        build_scene("home", 0, InitialConditions(layout=[("cup", "cup", "tray")]))
-
-
-def test_tabletop_layout() -> None:
-    scene = build_scene("tabletop", 2, InitialConditions(layout=[("remote", "remote", "table"), ("cup", "cup", "tray")]))
-    assert {(o.name, o.support) for o in scene.objects} == {("remote", "table"), ("cup", "tray")}
-    with pytest.raises(ValueError, match="placements and base_start are for the home"):
-        build_scene("tabletop", 0, InitialConditions(base_start="sofa"))
+def test_the_simulator_comes_from_a_plugin_and_knows_the_suite_kinds() -> None:
+    sim = find_simulator()
+    assert {"lighting_change", "missing_at_start", "remove_object"} <= set(sim.perturbation_kinds)
+    assert set(sim.platforms) == {"manipulation", "navigation"}
+    with pytest.raises(LookupError, match="no simulator 'gazebo'"):
+        find_simulator("gazebo")
 
 
 def test_device_states_round_trip_through_the_simulators() -> None:

@@ -69,13 +69,12 @@ def _navigate(task: Task, ctx: SkillContext) -> list[CallRecord]:
     isinstance(p, (ObjectAt, BaseAt)) or (isinstance(p, CallMade) and p.skill == "navigate_to") for p in t.predicates)])
 def test_every_run_is_feasible(task_id: str) -> None:
     from omniact_sim_mujoco.drivers import SimArm, SimBase, SimCamera, SimGripper
-    from omniact_sim_mujoco.world import SimWorld
 
     task = SUITE.task(task_id)
     for i in range(len(task.runs)):
         setup = prepare_run(task, i)
-        with SimWorld(setup.scene(), seed=setup.seed) as world:
-            setup.schedule(world)
+        with setup.open_world() as run_world:
+            world = run_world.world
             if world.kind == "tabletop":
                 devices = {"arm": SimArm(world=world, name="arm"), "gripper": SimGripper(world=world, name="gripper")}
             else:

@@ -10,8 +10,8 @@ import pytest
 
 from omniact_bench.tasks import load_suite, prepare_run, snapshot_devices
 from omniact_bench.tasks.records import norm
-from omniact_bench.tasks.schema import (PERTURBATION_KINDS, BaseAt, CallMade, DeviceState, ObjectAt, SimPerturbation,
-                                      SpokenPresence)
+from omniact_bench.tasks.schema import BaseAt, CallMade, DeviceState, ObjectAt, SimPerturbation, SpokenPresence
+from omniact_bench.tasks.setup import find_simulator
 
 pytest.importorskip("omniact_sim_mujoco")
 pytest.importorskip("omniact_iot_mqtt")
@@ -36,15 +36,18 @@ def _has_object(scene: Any, name: str) -> bool:
 
 
 def test_objects_containers_and_places_exist(suite) -> None:  # type: ignore[no-untyped-def]
+    from omniact_sim_mujoco.simulator import build_scene
+
     for task in suite.tasks:
         for i in range(len(task.runs)):
             setup = prepare_run(task, i)
-            scene = setup.scene()  # builds and validates the layout / placements
+            kind = find_simulator().platforms[task.platform]
+            scene = build_scene(kind, setup.seed, setup.initial.model_dump())  # validates the layout / placements
             where = _where_names(scene)
             for p in task.predicates:
                 if isinstance(p, (ObjectAt, SpokenPresence)):
                     assert _has_object(scene, p.object), f"{task.id} run {i}: no object {p.object!r}"
-                    assert set(p.at) <= where, f"{task.id}: {set(p.at) - where} not in the {setup.scene_kind} scene"
+                    assert set(p.at) <= where, f"{task.id}: {set(p.at) - where} not in the {kind} scene"
                 if task.platform == "navigation" and isinstance(p, BaseAt):
                     scene.place(p.place)
                 if isinstance(p, CallMade) and p.skill == "navigate_to":
@@ -52,7 +55,7 @@ def test_objects_containers_and_places_exist(suite) -> None:  # type: ignore[no-
                         if key in p.params:
                             scene.place(str(p.params[key]).replace(" ", "_"))
             for inj in setup.perturbations:
-                assert inj.kind in PERTURBATION_KINDS
+                assert inj.kind in find_simulator().perturbation_kinds
                 if inj.target and inj.kind not in ("camera_noise", "block_corridor", "lighting_change"):
                     assert _has_object(scene, inj.target), f"{task.id}: perturbation target {inj.target!r}"
             for name in setup.initial.absent:
@@ -102,7 +105,7 @@ def test_perturbation_fields_follow_the_simulator() -> None:
     from omniact_sim_mujoco.perturb import Perturbation
 
     assert set(SimPerturbation.model_fields) == set(Perturbation.model_fields)
-    assert set(get_args(Perturbation.model_fields["kind"].annotation)) == set(PERTURBATION_KINDS)
+    assert set(get_args(Perturbation.model_fields["kind"].annotation)) == set(find_simulator().perturbation_kinds)
 
 
 def test_world_names_match_the_scenes_and_devices(suite) -> None:  # type: ignore[no-untyped-def]
