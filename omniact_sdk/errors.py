@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any, Optional
+
+if TYPE_CHECKING:
+    from .actions import ResultCode, SkillResult
+
 
 class OmniActError(Exception):
     """Base of the SDK's own errors."""
@@ -30,6 +35,25 @@ class MissingExtraError(OmniActError, ImportError):
         self.package = package
         self.distribution = distribution
         self.extra = extra
+
+
+class SkillFailure(OmniActError):
+    """An expected failure inside a skill, carrying the result code it becomes:
+    raise it from deep inside a skill (a driver call, a tool provider) and the
+    skill, or the executor for one that does not catch it, answers
+    ``SkillResult.failure(code, message, **data)`` instead of a crash."""
+
+    def __init__(self, code: "ResultCode", message: str, **data: Any) -> None:
+        super().__init__(message)
+        self.code = code
+        self.message = message
+        self.data = data
+
+    def to_result(self, message: Optional[str] = None, **extra: Any) -> "SkillResult":
+        """The result this failure stands for (``extra`` adds data; ``message`` replaces the text)."""
+        from .actions import SkillResult
+
+        return SkillResult.failure(self.code, self.message if message is None else message, **{**extra, **self.data})
 
 
 class SkillCancelled(OmniActError):

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Sequence
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..actions import ActionType, CallOutcome, Domain, ResultCode, SkillResult, StepFeedback
+from ..errors import SkillFailure
 from ..skills import CancelToken, SkillContext
 from .estop import EmergencyStop
 from .pump import FramePump
@@ -407,6 +408,8 @@ class Executor:
 def _execute(bound: "BoundCall", ctx: SkillContext) -> SkillResult:
     try:
         out = bound.skill.execute(bound.params, ctx)
+    except SkillFailure as exc:  # an expected failure the skill let through
+        return exc.to_result()
     except Exception as exc:  # a skill must not raise, but one that does is a result, not a crash
         log.warning("skill %s raised", bound.name, exc_info=True)
         return SkillResult.failure(ResultCode.ERROR, f"{bound.name} raised {type(exc).__name__}: {exc}")

@@ -27,3 +27,31 @@ def test_agent_message_payload():
     result = SendAgentMessage().execute(SendAgentMessage.Params(message="bring the cup", recipient="ur5e"),
                                         SkillContext(resources={"agent_messages": sent.append}))
     assert result.ok and sent == [{"message": "bring the cup", "recipient": "ur5e"}]
+
+
+def test_a_skill_failure_becomes_its_result_in_the_executor():
+    """One core exception carries a result code out of any skill (no plugin invents its own)."""
+    from omniact_sdk.actions import ActionType, Domain, ResultCode
+    from omniact_sdk.engine import Executor
+    from omniact_sdk.errors import SkillFailure
+    from omniact_sdk.skills import Skill, SkillParams, SkillRegistry
+
+    class Deep(Skill):
+        """Fails deep inside, as a driver or provider would."""
+        name = "deep"
+        action_type = ActionType.TOOL
+        domain = Domain.CYBER
+        Params = SkillParams
+
+        def execute(self, params, ctx):
+            raise SkillFailure(ResultCode.UNAVAILABLE, "the service is down", reason="http_status", status=503)
+
+    failure = SkillFailure(ResultCode.TIMEOUT, "no echo", device="lamp")
+    assert failure.to_result().model_dump()["data"] == {"device": "lamp"}
+    reg = SkillRegistry()
+    reg.register(Deep())
+    step = reg.validate_step({"next_step": {"action": "deep", "parameters": {}}})
+    with Executor() as ex:
+        result = ex.execute(step).outcomes[0].result
+    assert (result.code, result.message, result.data) == (ResultCode.UNAVAILABLE, "the service is down",
+                                                           {"reason": "http_status", "status": 503})

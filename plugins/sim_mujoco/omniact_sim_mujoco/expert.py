@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Optional
 
 from omniact_sdk.actions import ResultCode, SkillResult
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.hal import Pose, SafetyLimitError
 
 from .kinematics import IKError, mat_to_rotvec, top_down
@@ -35,12 +36,6 @@ GRIP_FORCE = 40.0  # N
 
 class _Cancelled(Exception):
     pass
-
-
-class _Failed(Exception):
-    def __init__(self, code: ResultCode, message: str) -> None:
-        super().__init__(message)
-        self.code = code
 
 
 @dataclass
@@ -170,9 +165,9 @@ class PickAndPlaceRun:
         if out == "cancelled":
             raise _Cancelled()
         if flag["lost"]:
-            raise _Failed(ResultCode.FAILED, "lost")
+            raise SkillFailure(ResultCode.FAILED, "lost")
         if out == "timeout":
-            raise _Failed(ResultCode.TIMEOUT, "the motion did not finish in time")
+            raise SkillFailure(ResultCode.TIMEOUT, "the motion did not finish in time")
 
     def _arm_idle(self) -> bool:
         return not self.world.arm.ctl.active
@@ -219,7 +214,7 @@ class PickAndPlaceRun:
                 return SkillResult.failure(ResultCode.CANCELLED, f"pick_and_place of {self.item} cancelled",
                                            phase=self.phases[-1][0] if self.phases else "start",
                                            sim_time=self.world.time)
-            except _Failed as exc:
+            except SkillFailure as exc:
                 self._halt()
                 return SkillResult.failure(exc.code, str(exc), item=self.obj or self.item,
                                            phase=self.phases[-1][0] if self.phases else "start",
@@ -270,7 +265,7 @@ class PickAndPlaceRun:
         w.run_for(0.1, cancel=self.cancel)
         if not self._holding():
             self._move_linear_to(above, grasp.yaw)
-            raise _Failed(ResultCode.FAILED, f"grasp failed: the gripper closed on nothing where the {obj} was seen")
+            raise SkillFailure(ResultCode.FAILED, f"grasp failed: the gripper closed on nothing where the {obj} was seen")
 
         self._phase("lift", 0.45)
         walls = max(c.floor + c.wall for c in w.scene.containers)  # type: ignore[union-attr]
@@ -280,10 +275,10 @@ class PickAndPlaceRun:
             self._move_linear_to(lift, grasp.yaw, lost=self._lost)
             w.run_for(0.15, cancel=self.cancel)
             if self._lost():
-                raise _Failed(ResultCode.FAILED, "lost")
-        except _Failed as exc:
+                raise SkillFailure(ResultCode.FAILED, "lost")
+        except SkillFailure as exc:
             if str(exc) == "lost":
-                raise _Failed(ResultCode.FAILED, f"the {obj} slipped out of the gripper during the lift") from None
+                raise SkillFailure(ResultCode.FAILED, f"the {obj} slipped out of the gripper during the lift") from None
             raise
 
         self._phase("carry", 0.55)
@@ -292,20 +287,20 @@ class PickAndPlaceRun:
         over = np.array([sx, sy, carry_z])
         try:
             self._move_joints_to(over, place_yaw, lost=self._lost)
-        except _Failed as exc:
+        except SkillFailure as exc:
             if str(exc) == "lost":
-                raise _Failed(ResultCode.FAILED, f"the {obj} was lost from the gripper while carrying it") from None
+                raise SkillFailure(ResultCode.FAILED, f"the {obj} was lost from the gripper while carrying it") from None
             raise
         if self._lost():
-            raise _Failed(ResultCode.FAILED, f"the {obj} was lost from the gripper while carrying it")
+            raise SkillFailure(ResultCode.FAILED, f"the {obj} was lost from the gripper while carrying it")
 
         self._phase("place", 0.75)
         release = np.array([sx, sy, dst.floor + grasp.bottom_offset + 0.012])
         try:
             self._move_linear_to(release, place_yaw, speed=0.15, lost=self._lost)
-        except _Failed as exc:
+        except SkillFailure as exc:
             if str(exc) == "lost":
-                raise _Failed(ResultCode.FAILED, f"the {obj} was lost from the gripper before it was placed") from None
+                raise SkillFailure(ResultCode.FAILED, f"the {obj} was lost from the gripper before it was placed") from None
             raise
 
         self._phase("release", 0.85)

@@ -18,10 +18,9 @@ from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
 from pydantic import BaseModel, ConfigDict, TypeAdapter, ValidationError
 
 from omniact_sdk.actions import ActionType, Domain, ResultCode, SkillResult
-from omniact_sdk.errors import ConfigError, SkillCancelled
+from omniact_sdk.errors import ConfigError, SkillCancelled, SkillFailure
 from omniact_sdk.skills import Skill, SkillContext
 
-from .errors import ToolError
 from .offline import load_data
 from .safe_http import SafeHttpClient
 from .settings import GeneralSettings, ToolSettings, load_settings, policy_for
@@ -56,7 +55,7 @@ def parse_wire(shape: Any, data: Any, source: str) -> Any:
     except ValidationError as exc:
         first = exc.errors(include_url=False)[0]
         where = ".".join(str(p) for p in first.get("loc", ())) or "(top level)"
-        raise ToolError(ResultCode.FAILED, f"{source} answered in an unexpected shape: {where}: {first.get('msg')}",
+        raise SkillFailure(ResultCode.FAILED, f"{source} answered in an unexpected shape: {where}: {first.get('msg')}",
                         reason="schema_mismatch") from None
 
 
@@ -74,7 +73,7 @@ class ToolEnv:
     def url(self, field: str = "base_url") -> str:
         value = getattr(self.settings, field, None)
         if not value:
-            raise ToolError(ResultCode.UNAVAILABLE,
+            raise SkillFailure(ResultCode.UNAVAILABLE,
                             f"settings.web_tools.{self.tool}.{field} is not set; set it to your "
                             f"{self.provider} server or use provider = \"offline\"", reason="config")
         return value
@@ -95,7 +94,7 @@ class ToolEnv:
             try:
                 return ZoneInfo(self.general.timezone)
             except (ZoneInfoNotFoundError, ValueError):
-                raise ToolError(ResultCode.UNAVAILABLE, f"settings.web_tools.timezone: unknown time zone "
+                raise SkillFailure(ResultCode.UNAVAILABLE, f"settings.web_tools.timezone: unknown time zone "
                                 f"{self.general.timezone!r} (use an IANA name such as Europe/Berlin)",
                                 reason="config") from None
         return datetime.now().astimezone().tzinfo  # type: ignore[return-value]
@@ -159,9 +158,9 @@ class WebTool(Skill):
             result = self.Result.model_validate(result)
             return SkillResult(code=ResultCode.OK, message=self.describe(result),
                                data={"provider": provider, **result.model_dump(mode="json")})
-        except ToolError as exc:
+        except SkillFailure as exc:
             return SkillResult(code=exc.code, message=f"{self.name}: {exc.message}",
-                               data={"provider": provider, "reason": exc.reason, **exc.data})
+                               data={"provider": provider, **exc.data})
         except ConfigError as exc:
             return SkillResult(code=ResultCode.UNAVAILABLE, message=f"{self.name} is misconfigured: {exc}",
                                data={"provider": provider, "reason": "config"})

@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Optional
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 
-from .errors import ToolError
 
 __all__ = ["best_match", "load_data", "normalize", "not_found", "tokens"]
 
@@ -80,13 +80,13 @@ def best_match(query: str, names: Mapping[str, Iterable[str]], *, threshold: flo
     return every[close[0]] if close else None
 
 
-def not_found(what: str, query: str, known: Iterable[str]) -> ToolError:
+def not_found(what: str, query: str, known: Iterable[str]) -> SkillFailure:
     """A NOT_FOUND error that lists what does exist (the closest first)."""
     known = list(known)
     near = difflib.get_close_matches(normalize(query), [normalize(k) for k in known], n=3, cutoff=0.3)
     by_norm = {normalize(k): k for k in known}
     shown = [by_norm[n] for n in near] or known[:5]
-    return ToolError(ResultCode.NOT_FOUND, f"no {what} called {query!r}; known: {', '.join(shown)}",
+    return SkillFailure(ResultCode.NOT_FOUND, f"no {what} called {query!r}; known: {', '.join(shown)}",
                      reason="not_found", known=known[:20])
 
 
@@ -105,7 +105,7 @@ def _read_path(path: str, _mtime: int) -> Any:
     try:
         return json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
-        raise ToolError(ResultCode.UNAVAILABLE, f"offline data file {path} is unreadable: {exc}",
+        raise SkillFailure(ResultCode.UNAVAILABLE, f"offline data file {path} is unreadable: {exc}",
                         reason="config") from None
 
 

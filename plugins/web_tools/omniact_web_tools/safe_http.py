@@ -14,7 +14,7 @@ DNS rebinding. Here every request:
   to a size cap, asks for no compression (no decompression bombs);
 * is retried with exponential backoff only when it is an idempotent ``GET``.
 
-Every failure is a :class:`~omniact_web_tools.errors.ToolError` with a result
+Every failure is a :class:`~omniact_sdk.errors.SkillFailure` with a result
 code; URLs in messages never carry the query string (it may hold an API key).
 """
 
@@ -32,10 +32,9 @@ from typing import Any, Iterable, Mapping, Optional
 from urllib.parse import urlencode, urljoin, urlsplit
 
 from omniact_sdk.actions import ResultCode
-from omniact_sdk.errors import SkillCancelled
+from omniact_sdk.errors import SkillCancelled, SkillFailure
 from omniact_sdk.skills import CancelToken
 
-from .errors import ToolError
 
 __all__ = ["HttpPolicy", "HttpResponse", "Origin", "SafeHttpClient", "redact"]
 
@@ -134,12 +133,12 @@ class HttpResponse:
         try:
             return json.loads(self.text())
         except ValueError as exc:
-            raise ToolError(ResultCode.FAILED, f"{self.url} did not return valid JSON ({exc.args[0][:80]})",
+            raise SkillFailure(ResultCode.FAILED, f"{self.url} did not return valid JSON ({exc.args[0][:80]})",
                             reason="bad_body", status=self.status) from None
 
 
 class _Retryable(Exception):
-    def __init__(self, error: ToolError, retry_after: float = 0.0) -> None:
+    def __init__(self, error: SkillFailure, retry_after: float = 0.0) -> None:
         super().__init__(error.message)
         self.error = error
         self.retry_after = retry_after
@@ -238,14 +237,14 @@ class SafeHttpClient:
         try:
             origin = Origin.of(url)
         except ValueError as exc:
-            raise ToolError(ResultCode.REJECTED, str(exc), reason="redirect_refused" if redirect else "bad_url") from None
+            raise SkillFailure(ResultCode.REJECTED, str(exc), reason="redirect_refused" if redirect else "bad_url") from None
         if origin not in self._origins:
             allowed = ", ".join(sorted(str(o) for o in self._origins)) or "none"
             if redirect:
-                raise ToolError(ResultCode.REJECTED,
+                raise SkillFailure(ResultCode.REJECTED,
                                 f"refused a redirect to {redact(url)}: only the configured origins are allowed ({allowed})",
                                 reason="redirect_refused")
-            raise ToolError(ResultCode.REJECTED, f"refused {redact(url)}: not a configured origin ({allowed})",
+            raise SkillFailure(ResultCode.REJECTED, f"refused {redact(url)}: not a configured origin ({allowed})",
                             reason="host_refused")
         return origin
 
@@ -253,12 +252,12 @@ class SafeHttpClient:
         try:
             infos = socket.getaddrinfo(origin.host, origin.port, type=socket.SOCK_STREAM)
         except socket.gaierror as exc:
-            raise _Retryable(ToolError(ResultCode.UNAVAILABLE, f"cannot resolve {origin.host}: {exc.strerror}",
+            raise _Retryable(SkillFailure(ResultCode.UNAVAILABLE, f"cannot resolve {origin.host}: {exc.strerror}",
                                        reason="dns")) from None
         for *_, sockaddr in infos:
             ip = sockaddr[0]
             if origin.host not in self._private_ok and not _is_public(ipaddress.ip_address(ip.split("%")[0])):
-                raise ToolError(ResultCode.REJECTED,
+                raise SkillFailure(ResultCode.REJECTED,
                                 f"{origin.host} resolves to the non-public address {ip}; set allow_private = true "
                                 "for this tool if that service is on your own network", reason="private_address")
         return infos[0][4][0]
@@ -271,14 +270,14 @@ class SafeHttpClient:
                 return resp
             location = resp.headers.get("Location")
             if not location:
-                raise ToolError(ResultCode.FAILED, f"{resp.url} answered {resp.status} without a Location",
+                raise SkillFailure(ResultCode.FAILED, f"{resp.url} answered {resp.status} without a Location",
                                 reason="redirect_refused", status=resp.status)
             url = urljoin(url, location)
             self._check_origin(url, redirect=True)
             if method not in _IDEMPOTENT:  # re-sending a POST elsewhere could repeat its effect
-                raise ToolError(ResultCode.FAILED, f"{resp.url} redirected a {method}; set base_url to the final "
+                raise SkillFailure(ResultCode.FAILED, f"{resp.url} redirected a {method}; set base_url to the final "
                                 f"address ({redact(url)})", reason="redirect_refused", status=resp.status)
-        raise ToolError(ResultCode.UNAVAILABLE, f"more than {self.policy.max_redirects} redirects from {redact(url)}",
+        raise SkillFailure(ResultCode.UNAVAILABLE, f"more than {self.policy.max_redirects} redirects from {redact(url)}",
                         reason="redirect_loop")
 
     def _once(self, method: str, url: str, headers: dict[str, str], body: Optional[bytes]) -> HttpResponse:
@@ -289,7 +288,7 @@ class SafeHttpClient:
         shown = redact(url)
         left = self._time_left()
         if left is not None and left <= 0:
-            raise ToolError(ResultCode.TIMEOUT, f"no time left for {shown}", reason="timeout")
+            raise SkillFailure(ResultCode.TIMEOUT, f"no time left for {shown}", reason="timeout")
         connect_t = self.policy.connect_timeout_s if left is None else min(self.policy.connect_timeout_s, left)
         if origin.scheme == "https":
             ctx = self.ssl_context or ssl.create_default_context()
@@ -300,12 +299,12 @@ class SafeHttpClient:
             try:
                 conn.connect()
             except (TimeoutError, socket.timeout):
-                raise _Retryable(ToolError(ResultCode.TIMEOUT, f"connecting to {origin} timed out after {connect_t:.1f}s",
+                raise _Retryable(SkillFailure(ResultCode.TIMEOUT, f"connecting to {origin} timed out after {connect_t:.1f}s",
                                            reason="timeout")) from None
             except ssl.SSLError as exc:
-                raise ToolError(ResultCode.UNAVAILABLE, f"TLS with {origin} failed: {exc.reason}", reason="tls") from None
+                raise SkillFailure(ResultCode.UNAVAILABLE, f"TLS with {origin} failed: {exc.reason}", reason="tls") from None
             except OSError as exc:
-                raise _Retryable(ToolError(ResultCode.UNAVAILABLE, f"cannot connect to {origin}: {exc.strerror or exc}",
+                raise _Retryable(SkillFailure(ResultCode.UNAVAILABLE, f"cannot connect to {origin}: {exc.strerror or exc}",
                                            reason="connect_failed")) from None
             budget_end = time.monotonic() + self.policy.timeout_s
             if self.deadline is not None:
@@ -346,18 +345,18 @@ class SafeHttpClient:
                 chunks.append(chunk)
         except (TimeoutError, socket.timeout):
             self.attempts_log.append(f"{method} {shown} -> timeout")
-            raise _Retryable(ToolError(ResultCode.TIMEOUT, f"{shown} did not answer within {self.policy.timeout_s:.1f}s",
+            raise _Retryable(SkillFailure(ResultCode.TIMEOUT, f"{shown} did not answer within {self.policy.timeout_s:.1f}s",
                                        reason="timeout")) from None
         except (http.client.HTTPException, ConnectionError) as exc:
             self.attempts_log.append(f"{method} {shown} -> broken")
-            raise _Retryable(ToolError(ResultCode.UNAVAILABLE, f"{shown} sent a broken response ({type(exc).__name__})",
+            raise _Retryable(SkillFailure(ResultCode.UNAVAILABLE, f"{shown} sent a broken response ({type(exc).__name__})",
                                        reason="bad_response")) from None
         self.attempts_log.append(f"{method} {shown} -> {resp.status}")
         return HttpResponse(resp.status, resp.msg, b"".join(chunks), shown)
 
-    def _too_large(self, method: str, shown: str, status: int) -> ToolError:
+    def _too_large(self, method: str, shown: str, status: int) -> SkillFailure:
         self.attempts_log.append(f"{method} {shown} -> too large")
-        return ToolError(ResultCode.REJECTED, f"{shown} sent more than {self.policy.max_bytes} bytes; "
+        return SkillFailure(ResultCode.REJECTED, f"{shown} sent more than {self.policy.max_bytes} bytes; "
                          "raise max_bytes for this tool if that is expected", reason="too_large", status=status)
 
     def _classify(self, resp: HttpResponse, accept: tuple[int, ...]) -> HttpResponse:
@@ -365,12 +364,12 @@ class SafeHttpClient:
         if 200 <= status < 300 or status in accept:
             return resp
         if status == 404:
-            raise ToolError(ResultCode.NOT_FOUND, f"{resp.url} answered 404 Not Found", reason="not_found", status=404)
+            raise SkillFailure(ResultCode.NOT_FOUND, f"{resp.url} answered 404 Not Found", reason="not_found", status=404)
         if status in (401, 403):
-            raise ToolError(ResultCode.REJECTED, f"{resp.url} answered {status}: check the API key setting "
+            raise SkillFailure(ResultCode.REJECTED, f"{resp.url} answered {status}: check the API key setting "
                             "(api_key_env) for this tool", reason="auth", status=status)
         if status == 429 or status >= 500:
             retry_after = resp.headers.get("Retry-After", "")
-            err = ToolError(ResultCode.UNAVAILABLE, f"{resp.url} answered {status}", reason="http_status", status=status)
+            err = SkillFailure(ResultCode.UNAVAILABLE, f"{resp.url} answered {status}", reason="http_status", status=status)
             raise _Retryable(err, float(retry_after) if retry_after.isdigit() else 0.0)
-        raise ToolError(ResultCode.REJECTED, f"{resp.url} answered {status}", reason="http_status", status=status)
+        raise SkillFailure(ResultCode.REJECTED, f"{resp.url} answered {status}", reason="http_status", status=status)

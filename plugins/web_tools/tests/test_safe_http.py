@@ -13,7 +13,7 @@ from omniact_sdk.actions import ResultCode
 from omniact_sdk.errors import SkillCancelled
 from omniact_sdk.skills import CancelToken
 from omniact_web_tools import safe_http
-from omniact_web_tools.errors import ToolError
+from omniact_sdk.errors import SkillFailure
 from omniact_web_tools.safe_http import HttpPolicy, Origin, SafeHttpClient, redact
 
 FAST = HttpPolicy(connect_timeout_s=0.5, timeout_s=0.5, max_bytes=4096, retries=2, backoff_s=0.01)
@@ -23,10 +23,10 @@ def client(server: HTTPServer, policy: HttpPolicy = FAST, **kw) -> SafeHttpClien
     return SafeHttpClient(policy, [server.url_for("/")], **kw)
 
 
-def fails(fn, code: ResultCode, reason: str) -> ToolError:
-    with pytest.raises(ToolError) as info:
+def fails(fn, code: ResultCode, reason: str) -> SkillFailure:
+    with pytest.raises(SkillFailure) as info:
         fn()
-    assert (info.value.code, info.value.reason) == (code, reason), info.value.message
+    assert (info.value.code, info.value.data["reason"]) == (code, reason), info.value.message
     return info.value
 
 

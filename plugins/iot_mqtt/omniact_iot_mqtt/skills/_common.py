@@ -6,20 +6,12 @@ from __future__ import annotations
 from typing import Any, Callable, ClassVar, Optional
 
 from omniact_sdk.actions import ResultCode, SkillResult
-from omniact_sdk.errors import ConfigError
+from omniact_sdk.errors import ConfigError, SkillFailure
 from omniact_sdk.skills import Skill, SkillContext
 
 from ..devices import DeviceSpec, normalize_name
 from ..directory import AmbiguousDevice, UnknownDevice
 from ..hub import CommandOutcome, MqttHub
-
-
-class Refused(Exception):
-    """A call that cannot be sent as asked; becomes a result code, not a crash."""
-
-    def __init__(self, code: ResultCode, message: str, **data: Any) -> None:
-        super().__init__(message)
-        self.code, self.message, self.data = code, message, data
 
 
 class MqttSkill(Skill):
@@ -45,8 +37,8 @@ class MqttSkill(Skill):
                     raise
                 hub.directory.wait(lambda: False, 0.3)
                 return self.run(params, ctx, hub, _budget(s.command_timeout, ctx))
-        except Refused as exc:
-            return SkillResult.failure(exc.code, exc.message, **exc.data)
+        except SkillFailure as exc:
+            return exc.to_result()
         except UnknownDevice as exc:
             return SkillResult.failure(ResultCode.NOT_FOUND, str(exc), device=exc.name, known=exc.known)
         except AmbiguousDevice as exc:

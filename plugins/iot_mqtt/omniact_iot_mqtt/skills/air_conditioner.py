@@ -9,12 +9,13 @@ from typing import Any, Callable, Literal, Optional
 from pydantic import Field
 
 from omniact_sdk.actions import ActionType, Domain, ResultCode, SkillResult
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillContext, SkillParams
 
 from ..devices import CLIMATE, DeviceSpec
 from ..hub import MqttHub
-from ._common import MqttSkill, Refused, pick_device, verified
+from ._common import MqttSkill, pick_device, verified
 
 _AC = "(air conditioner|air conditioning|AC|A/C|aircon)"
 
@@ -97,30 +98,30 @@ def plan_climate(spec: DeviceSpec, params: AirConditionerParams,
     mode: Optional[str]
     if params.action == "set":
         if params.temperature is None and params.fan_speed is None:
-            raise Refused(ResultCode.INVALID, "action 'set' needs a temperature or a fan_speed")
+            raise SkillFailure(ResultCode.INVALID, "action 'set' needs a temperature or a fan_speed")
         mode = None
     elif params.action == "on":
         last = str(current.get("mode") or "")
         active = [m for m in modes if m != "off"]
         mode = last if last in active else ("cool" if "cool" in active else (active[0] if active else None))
         if mode is None:
-            raise Refused(ResultCode.REJECTED, f"{spec.name} announces no mode other than off")
+            raise SkillFailure(ResultCode.REJECTED, f"{spec.name} announces no mode other than off")
     else:
         mode = params.action
     if mode is not None:
         if mode not in modes:
-            raise Refused(ResultCode.REJECTED, f"{spec.name} has no {mode!r} mode; modes: {', '.join(modes)}",
+            raise SkillFailure(ResultCode.REJECTED, f"{spec.name} has no {mode!r} mode; modes: {', '.join(modes)}",
                           device=spec.name, modes=modes)
         publishes.append((topics["mode"], mode))
         expect["mode"] = mode
     if params.temperature is not None:
         lo, hi = float(caps.get("min_temp", 7)), float(caps.get("max_temp", 35))
         if not lo <= params.temperature <= hi:
-            raise Refused(ResultCode.REJECTED,
+            raise SkillFailure(ResultCode.REJECTED,
                           f"{params.temperature:g} °C is outside {spec.name}'s range {lo:g}-{hi:g} °C",
                           device=spec.name, min_temp=lo, max_temp=hi)
         if "temperature" not in topics:
-            raise Refused(ResultCode.REJECTED, f"{spec.name} does not accept a target temperature")
+            raise SkillFailure(ResultCode.REJECTED, f"{spec.name} does not accept a target temperature")
         step = float(caps.get("temp_step", 1.0)) or 1.0
         target = round(round(params.temperature / step) * step, 2)
         publishes.append((topics["temperature"], f"{target:g}"))
@@ -128,7 +129,7 @@ def plan_climate(spec: DeviceSpec, params: AirConditionerParams,
     if params.fan_speed is not None:
         fan_modes: list[str] = caps.get("fan_modes", [])
         if "fan_mode" not in topics or params.fan_speed not in fan_modes:
-            raise Refused(ResultCode.REJECTED,
+            raise SkillFailure(ResultCode.REJECTED,
                           f"{spec.name} has no fan speed {params.fan_speed!r}; speeds: {', '.join(fan_modes) or 'none'}",
                           device=spec.name, fan_modes=fan_modes)
         publishes.append((topics["fan_mode"], params.fan_speed))

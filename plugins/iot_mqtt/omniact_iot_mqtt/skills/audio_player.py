@@ -12,12 +12,13 @@ from typing import Any, Callable, Literal, Optional
 from pydantic import Field
 
 from omniact_sdk.actions import ActionType, Domain, ResultCode, SkillResult
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillContext, SkillParams
 
 from ..devices import AUDIO, DeviceSpec, normalize_name
 from ..hub import MqttHub
-from ._common import MqttSkill, Refused, pick_device, verified
+from ._common import MqttSkill, pick_device, verified
 
 _STATE_AFTER = {"play": "playing", "resume": "playing", "pause": "paused", "stop": "stopped"}
 _SOUND = "(music|audio|sound|sounds)"
@@ -88,7 +89,7 @@ def _choose(value: str, choices: list[str], what: str, spec: DeviceSpec) -> str:
     for choice in choices:
         if normalize_name(choice) == normalize_name(value):
             return choice
-    raise Refused(ResultCode.REJECTED, f"{spec.name} has no {what} {value!r}; it offers: {', '.join(choices)}",
+    raise SkillFailure(ResultCode.REJECTED, f"{spec.name} has no {what} {value!r}; it offers: {', '.join(choices)}",
                   device=spec.name, choices=choices)
 
 
@@ -98,7 +99,7 @@ def plan_audio(spec: DeviceSpec, params: AudioParams) -> tuple[dict[str, Any], d
     command: dict[str, Any] = {"action": params.action}
     expect: dict[str, Any] = {}
     if params.action == "set_volume" and params.volume is None:
-        raise Refused(ResultCode.INVALID, "action 'set_volume' needs a volume (0-100)")
+        raise SkillFailure(ResultCode.INVALID, "action 'set_volume' needs a volume (0-100)")
     if params.audio_type is not None:
         audio_type = _choose(params.audio_type, types, "audio type", spec) if types else params.audio_type
         command["audio_type"] = expect["audio_type"] = audio_type

@@ -10,12 +10,13 @@ from typing import Callable, Optional
 from pydantic import Field, model_validator
 
 from omniact_sdk.actions import ActionType, Domain, ResultCode, SkillResult
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillContext, SkillParams
 
 from ..devices import SELECT, DeviceSpec
 from ..hub import MqttHub
-from ._common import MqttSkill, Refused, pick_device, verified
+from ._common import MqttSkill, pick_device, verified
 
 
 class HomeModeParams(SkillParams):
@@ -83,21 +84,21 @@ def choose_option(spec: DeviceSpec, option_id: Optional[int], option_text: Optio
     options: list[str] = spec.capabilities["options"]
     listed = ", ".join(f"{i}={o}" for i, o in enumerate(options, 1))
     if option_id is None and not option_text:
-        raise Refused(ResultCode.INVALID, f"name an option_id or option_text; {spec.name} offers {listed}",
+        raise SkillFailure(ResultCode.INVALID, f"name an option_id or option_text; {spec.name} offers {listed}",
                       device=spec.name, options=options)
     by_id = by_text = None
     if option_id is not None:
         if option_id > len(options):
-            raise Refused(ResultCode.REJECTED, f"{spec.name} has no option {option_id}; it offers {listed}",
+            raise SkillFailure(ResultCode.REJECTED, f"{spec.name} has no option {option_id}; it offers {listed}",
                           device=spec.name, options=options)
         by_id = options[option_id - 1]
     if option_text:
         by_text = next((o for o in options if option_key(o) == option_key(option_text)), None)
         if by_text is None:
-            raise Refused(ResultCode.REJECTED, f"{spec.name} has no option {option_text!r}; it offers {listed}",
+            raise SkillFailure(ResultCode.REJECTED, f"{spec.name} has no option {option_text!r}; it offers {listed}",
                           device=spec.name, options=options)
     if by_id and by_text and by_id != by_text:
-        raise Refused(ResultCode.REJECTED,
+        raise SkillFailure(ResultCode.REJECTED,
                       f"option_id {option_id} is {by_id!r} but option_text says {option_text!r}; give one",
                       device=spec.name, options=options)
     return by_id or by_text  # type: ignore[return-value]

@@ -9,12 +9,13 @@ from typing import Any, Callable, Literal, Optional
 from pydantic import Field
 
 from omniact_sdk.actions import ActionType, Domain, ResultCode, SkillResult
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillContext, SkillParams
 
 from ..devices import LIGHT, DeviceSpec
 from ..hub import MqttHub
-from ._common import MqttSkill, Refused, pick_device, verified
+from ._common import MqttSkill, pick_device, verified
 
 DEFAULT_STEP = 20  # percent, for brighten/dim without a brightness
 _GENERIC = ("light", "the light", "lights", "lamp")
@@ -124,7 +125,7 @@ def plan_light(spec: DeviceSpec, params: LightParams, current: dict[str, Any]) -
         action = "off" if _state(current) == "ON" else "on"
     if action in ("brighten", "dim") or (action == "on" and params.brightness):
         if not dimmable:
-            raise Refused(ResultCode.REJECTED, f"{spec.name} cannot be dimmed (on/off only)", device=spec.name)
+            raise SkillFailure(ResultCode.REJECTED, f"{spec.name} cannot be dimmed (on/off only)", device=spec.name)
     if action == "off" or (action == "on" and params.brightness == 0):
         return {"state": "OFF"}, {"state": "OFF"}
     if action == "on":

@@ -10,11 +10,11 @@ from typing import Any, Callable, Optional
 from pydantic import Field, field_validator
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool
-from ..errors import ToolError
 from ..ics import CalendarEvent, IcsError, events_between
 from ..settings import ToolSettings
 
@@ -83,10 +83,10 @@ def window(params: Params, now: datetime, tz: tzinfo) -> tuple[datetime, datetim
         if end_day:
             end += timedelta(days=1)  # an end date includes that whole day
     if end <= start:
-        raise ToolError(ResultCode.INVALID, f"end ({end.isoformat()}) is not after start ({start.isoformat()})",
+        raise SkillFailure(ResultCode.INVALID, f"end ({end.isoformat()}) is not after start ({start.isoformat()})",
                         reason="bad_window")
     if end - start > MAX_SPAN:
-        raise ToolError(ResultCode.INVALID, f"the window is longer than {MAX_SPAN.days} days; ask for a shorter one",
+        raise SkillFailure(ResultCode.INVALID, f"the window is longer than {MAX_SPAN.days} days; ask for a shorter one",
                         reason="bad_window")
     return start, end
 
@@ -141,7 +141,7 @@ class CalendarEvents(WebTool):
         try:
             found = events_between(resp.text(), start, end, tz)
         except IcsError as exc:
-            raise ToolError(ResultCode.FAILED, f"{resp.url} is not a usable calendar: {exc}", reason="bad_body") from None
+            raise SkillFailure(ResultCode.FAILED, f"{resp.url} is not a usable calendar: {exc}", reason="bad_body") from None
         return Result(start=start.isoformat(timespec="minutes"), end=end.isoformat(timespec="minutes"),
                       events=[_event(e) for e in found[: s.max_events]])
 

@@ -13,11 +13,11 @@ from zoneinfo import ZoneInfo, ZoneInfoNotFoundError, available_timezones
 from pydantic import Field
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool
-from ..errors import ToolError
 from ..offline import best_match, normalize
 
 
@@ -54,7 +54,7 @@ def _zone(name: str, env: ToolEnv) -> ZoneInfo:
     near = difflib.get_close_matches(text, zones, n=3, cutoff=0.5) or \
         [by_city[c] for c in difflib.get_close_matches(normalize(text), list(by_city), n=3, cutoff=0.6)]
     hint = f"; did you mean {', '.join(near)}?" if near else " (use an IANA name such as Europe/Berlin)"
-    raise ToolError(ResultCode.NOT_FOUND, f"unknown time zone {name!r}{hint}", reason="not_found")
+    raise SkillFailure(ResultCode.NOT_FOUND, f"unknown time zone {name!r}{hint}", reason="not_found")
 
 
 def _offset(now: datetime) -> str:

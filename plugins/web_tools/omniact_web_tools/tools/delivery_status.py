@@ -8,11 +8,11 @@ from typing import Any, Callable, Optional
 from pydantic import Field
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
-from ..errors import ToolError
 from ..offline import normalize
 from ..settings import ToolSettings, UrlStr
 
@@ -126,7 +126,7 @@ class DeliveryStatus(WebTool):
         wanted = params.tracking_number.upper()
         match = next((t for t in wire.data.trackings if t.tracking_number.upper() == wanted), None)
         if match is None:
-            raise ToolError(ResultCode.NOT_FOUND, f"no parcel with tracking number {params.tracking_number}",
+            raise SkillFailure(ResultCode.NOT_FOUND, f"no parcel with tracking number {params.tracking_number}",
                             reason="not_found")
         expected = match.expected_delivery or (match.courier_estimated_delivery_date.estimated_delivery_date
                                                if match.courier_estimated_delivery_date else None)
@@ -139,7 +139,7 @@ class DeliveryStatus(WebTool):
         parcels = {normalize(p["tracking_number"]): p for p in env.data("parcels")["parcels"]}
         p = parcels.get(normalize(params.tracking_number))
         if p is None:
-            raise ToolError(ResultCode.NOT_FOUND, f"no parcel with tracking number {params.tracking_number} "
+            raise SkillFailure(ResultCode.NOT_FOUND, f"no parcel with tracking number {params.tracking_number} "
                             f"(offline data knows {len(parcels)} parcels)", reason="not_found")
         events = [Event(**e) for e in p["events"]]
         return _result(p["tracking_number"], p["carrier"], p["status"], p["expected_delivery"], events, s.max_events)

@@ -10,11 +10,11 @@ from urllib.parse import quote
 from pydantic import Field
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
-from ..errors import ToolError
 from ..offline import best_match, not_found
 from ..settings import ToolSettings, UrlStr
 
@@ -78,7 +78,7 @@ class EncyclopediaSummary(WebTool):
                               headers={"Accept": "application/json"})
         page = parse_wire(_Summary, resp.json(), "Wikipedia")
         if page.type not in ("standard", "disambiguation"):
-            raise ToolError(ResultCode.NOT_FOUND, f"no article called {params.title!r} ({page.type})", reason="not_found")
+            raise SkillFailure(ResultCode.NOT_FOUND, f"no article called {params.title!r} ({page.type})", reason="not_found")
         url = (page.content_urls.desktop or {}).get("page") if page.content_urls else None
         return Result(title=page.title, description=page.description, extract=page.extract,
                       url=url if isinstance(url, str) else None, kind=page.type)

@@ -9,11 +9,11 @@ from typing import Any, Callable, Optional, Union
 from pydantic import Field
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
-from ..errors import ToolError
 from ..offline import best_match, not_found
 from ..settings import ToolSettings, UrlStr
 
@@ -79,12 +79,12 @@ class Geocode(WebTool):
             "q": params.query, "format": "jsonv2", "limit": s.max_results, "accept-language": s.language})
         hits = parse_wire(list[_Hit], resp.json(), "Nominatim")
         if not hits:
-            raise ToolError(ResultCode.NOT_FOUND, f"Nominatim found no place for {params.query!r}", reason="not_found")
+            raise SkillFailure(ResultCode.NOT_FOUND, f"Nominatim found no place for {params.query!r}", reason="not_found")
         try:
             places = [Place(name=h.name or h.display_name.split(",")[0], display_name=h.display_name,
                             latitude=float(h.lat), longitude=float(h.lon), kind=h.addresstype or h.type) for h in hits]
         except ValueError:
-            raise ToolError(ResultCode.FAILED, "Nominatim sent coordinates that are not numbers",
+            raise SkillFailure(ResultCode.FAILED, "Nominatim sent coordinates that are not numbers",
                             reason="schema_mismatch") from None
         return Result(query=params.query, places=places)
 

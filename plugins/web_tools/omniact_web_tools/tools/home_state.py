@@ -9,11 +9,11 @@ from typing import Any, Callable, Optional
 from pydantic import Field
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
-from ..errors import ToolError
 from ..offline import best_match, not_found
 from ..settings import ToolSettings
 
@@ -61,7 +61,7 @@ def _pick(states: list[_State], wanted: str) -> _State:
 
 def _check_available(result: Result) -> Result:
     if result.state in ("unavailable", "unknown"):
-        raise ToolError(ResultCode.UNAVAILABLE, f"{result.entity_id} is {result.state} (device offline?)",
+        raise SkillFailure(ResultCode.UNAVAILABLE, f"{result.entity_id} is {result.state} (device offline?)",
                         reason="entity_unavailable", entity_id=result.entity_id, state=result.state)
     return result
 

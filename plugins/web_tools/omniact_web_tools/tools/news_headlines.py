@@ -11,11 +11,11 @@ from typing import Any, Callable, Optional
 from pydantic import Field
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool
-from ..errors import ToolError
 from ..feeds import FeedError, parse_feed
 from ..offline import best_match, not_found
 from ..settings import ToolSettings, UrlStr
@@ -50,7 +50,7 @@ class Settings(ToolSettings):
 
 def _choose(wanted: Optional[str], names: list[str], default: Optional[str]) -> str:
     if not names:
-        raise ToolError(ResultCode.UNAVAILABLE, "no feeds configured: add [settings.web_tools.news_headlines.feeds]",
+        raise SkillFailure(ResultCode.UNAVAILABLE, "no feeds configured: add [settings.web_tools.news_headlines.feeds]",
                         reason="config")
     if not (wanted or "").strip():
         return default if default in names else names[0]
@@ -92,7 +92,7 @@ class NewsHeadlines(WebTool):
         try:
             title, items = parse_feed(resp.body)
         except FeedError as exc:
-            raise ToolError(ResultCode.FAILED, f"{resp.url} is not a usable feed: {exc}", reason="bad_body") from None
+            raise SkillFailure(ResultCode.FAILED, f"{resp.url} is not a usable feed: {exc}", reason="bad_body") from None
         heads = [Headline(title=h.title, link=h.link, published=h.published, summary=h.summary) for h in items if h.title]
         return Result(feed=name, title=title or name, headlines=heads[: s.max_items])
 

@@ -15,11 +15,11 @@ from typing import Any, Callable, Optional
 from pydantic import Field
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
-from ..errors import ToolError
 from ..offline import best_match, normalize, not_found
 from ..settings import ToolSettings, UrlStr
 
@@ -112,7 +112,7 @@ def target_day(query: Optional[str], today: date) -> date:
         try:
             day = date(int(iso[1]), int(iso[2]), int(iso[3]))
         except ValueError:
-            raise ToolError(ResultCode.INVALID, f"{iso[0]} is not a valid date", reason="bad_date") from None
+            raise SkillFailure(ResultCode.INVALID, f"{iso[0]} is not a valid date", reason="bad_date") from None
     elif "day after tomorrow" in text:
         day = today + timedelta(days=2)
     elif "tomorrow" in text:
@@ -124,7 +124,7 @@ def target_day(query: Optional[str], today: date) -> date:
                 day = today + timedelta(days=(i - today.weekday()) % 7)
                 break
     if not today <= day < today + timedelta(days=FORECAST_DAYS):
-        raise ToolError(ResultCode.INVALID, f"{day.isoformat()} is outside the forecast range "
+        raise SkillFailure(ResultCode.INVALID, f"{day.isoformat()} is outside the forecast range "
                         f"({today.isoformat()} to {(today + timedelta(days=FORECAST_DAYS - 1)).isoformat()})",
                         reason="bad_date")
     return day
@@ -192,7 +192,7 @@ class QueryWeather(WebTool):
         if normalize(raw) in _HOME_WORDS:
             raw = s.default_location or home or ""
             if not raw:
-                raise ToolError(ResultCode.INVALID, "no location given and settings.web_tools.query_weather_api."
+                raise SkillFailure(ResultCode.INVALID, "no location given and settings.web_tools.query_weather_api."
                                 "default_location is not set", reason="no_location")
         return raw
 
@@ -210,7 +210,7 @@ class QueryWeather(WebTool):
                             params={"name": name, "count": 1, "language": "en", "format": "json", "apikey": key})
             found = parse_wire(_Geocoding, resp.json(), "Open-Meteo geocoding").results
             if not found:
-                raise ToolError(ResultCode.NOT_FOUND, f"Open-Meteo geocoding knows no place called {name!r}",
+                raise SkillFailure(ResultCode.NOT_FOUND, f"Open-Meteo geocoding knows no place called {name!r}",
                                 reason="not_found")
             place = found[0]
         today = env.now().date()
@@ -227,7 +227,7 @@ class QueryWeather(WebTool):
             tmax, tmin = fc.daily.temperature_2m_max[i], fc.daily.temperature_2m_min[i]
             mm, prob = fc.daily.precipitation_sum[i], fc.daily.precipitation_probability_max[i]
         except (ValueError, IndexError):
-            raise ToolError(ResultCode.FAILED, f"Open-Meteo forecast has no entry for {day.isoformat()}",
+            raise SkillFailure(ResultCode.FAILED, f"Open-Meteo forecast has no entry for {day.isoformat()}",
                             reason="schema_mismatch") from None
         code = int(code or 0)
         will, answer = rain_answer(place.name, day, today, prob, mm, code, s.rain_threshold)

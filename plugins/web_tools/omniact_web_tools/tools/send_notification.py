@@ -16,11 +16,11 @@ from typing import Any, Callable, Optional
 from pydantic import Field
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
-from ..errors import ToolError
 from ..settings import ToolSettings, UrlStr
 
 TOPIC = r"^[A-Za-z0-9_-]{1,64}$"
@@ -59,7 +59,7 @@ def _topic(params: Params, env: ToolEnv, fallback: Optional[str] = None) -> str:
     s: Settings = env.settings  # type: ignore[assignment]
     topic = params.topic or s.default_topic or fallback
     if not topic:
-        raise ToolError(ResultCode.INVALID, "no topic given and settings.web_tools.send_notification.default_topic "
+        raise SkillFailure(ResultCode.INVALID, "no topic given and settings.web_tools.send_notification.default_topic "
                         "is not set", reason="no_topic")
     return topic
 
