@@ -1,6 +1,7 @@
 """The deployment file: which plugins, devices, planner, monitor and memory a
 deployment uses, and their settings. TOML, validated with pydantic; every error
 names the offending key (``devices.arm.config.limits.max_tcp_speed: ...``).
+Pure data: the plugin host and the devices are built by :mod:`omniact_sdk.runtime`.
 
 Example::
 
@@ -26,7 +27,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping, Optional, TypeVar, Union
+from typing import Any, Mapping, Optional, TypeVar, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -36,10 +37,6 @@ if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
-
-if TYPE_CHECKING:
-    from .hal.device import Device
-    from .plugins import PluginHost
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -86,40 +83,6 @@ class Deployment(_Closed):
     monitor: ComponentSection = Field(default_factory=lambda: ComponentSection(name="fast"))
     memory: MemorySection = Field(default_factory=MemorySection)
     source: Optional[str] = Field(default=None, exclude=True)
-
-    def plugin_host(self, **overrides: Any) -> "PluginHost":
-        """A plugin host honouring the ``[plugins]`` section."""
-        from .plugins import PluginHost
-
-        p = self.plugins
-        kwargs: dict[str, Any] = dict(blocked=p.block, only=p.only, strict=p.strict or None, autoload=p.autoload)
-        kwargs.update(overrides)
-        return PluginHost(**kwargs)
-
-    def build_devices(self, host: "PluginHost") -> dict[str, "Device"]:
-        """Instantiate (not connect) every enabled device with its validated config."""
-        drivers = host.drivers()
-        devices: dict[str, "Device"] = {}
-        for name, entry in self.devices.items():
-            if not entry.enabled:
-                continue
-            key = f"devices.{name}"
-            if entry.driver not in drivers:
-                known = ", ".join(sorted(drivers)) or "none (is the plugin installed and not blocked?)"
-                raise ConfigError(f"{key}.driver: unknown driver {entry.driver!r}; known: {known}")
-            from .plugins import resolve
-
-            try:
-                cls = resolve(drivers[entry.driver])
-            except (ImportError, AttributeError) as exc:
-                raise ConfigError(f"{key}.driver: {entry.driver!r} cannot be loaded: {exc}") from exc
-            config_model = getattr(cls, "Config", None)
-            try:
-                config = config_model.model_validate(entry.config) if config_model is not None else entry.config
-            except ValidationError as exc:
-                raise ConfigError(_format(f"{key}.config", exc)) from None
-            devices[name] = cls(config, name=name)
-        return devices
 
 
 def _format(prefix: str, exc: ValidationError) -> str:

@@ -27,17 +27,56 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("omniact.runtime")
 
-__all__ = ["Runtime", "StartupError"]
+__all__ = ["Runtime", "StartupError", "build_devices", "plugin_host"]
 
 
 class StartupError(OmniActError):
     """A deployment could not start; the message names the device or plugin."""
 
 
+def plugin_host(deployment: Deployment, **overrides: Any) -> "PluginHost":
+    """A plugin host honouring the deployment's ``[plugins]`` section (keywords override it)."""
+    from .plugins import PluginHost
+
+    p = deployment.plugins
+    kwargs: dict[str, Any] = dict(blocked=p.block, only=p.only, strict=p.strict or None, autoload=p.autoload)
+    kwargs.update(overrides)
+    return PluginHost(**kwargs)
+
+
+def build_devices(deployment: Deployment, host: "PluginHost") -> dict[str, "Device"]:
+    """Instantiate (not connect) every enabled device with its driver's validated config."""
+    from pydantic import ValidationError
+
+    from .config import _format
+    from .plugins import resolve
+
+    drivers = host.drivers()
+    devices: dict[str, "Device"] = {}
+    for name, entry in deployment.devices.items():
+        if not entry.enabled:
+            continue
+        key = f"devices.{name}"
+        if entry.driver not in drivers:
+            known = ", ".join(sorted(drivers)) or "none (is the plugin installed and not blocked?)"
+            raise ConfigError(f"{key}.driver: unknown driver {entry.driver!r}; known: {known}")
+        try:
+            cls = resolve(drivers[entry.driver])
+        except (ImportError, AttributeError) as exc:
+            raise ConfigError(f"{key}.driver: {entry.driver!r} cannot be loaded: {exc}") from exc
+        config_model = getattr(cls, "Config", None)
+        try:
+            config = config_model.model_validate(entry.config) if config_model is not None else entry.config
+        except ValidationError as exc:
+            raise ConfigError(_format(f"{key}.config", exc)) from None
+        devices[name] = cls(config, name=name)
+    return devices
+
+
 class Runtime:
     def __init__(self, deployment: Optional[Deployment] = None, *, host: Optional["PluginHost"] = None) -> None:
         self.deployment = deployment or Deployment()
-        self.host = host or self.deployment.plugin_host()
+        self.host = host or plugin_host(self.deployment)
         self.settings: dict[str, dict[str, Any]] = self.deployment.settings
         self.resources: dict[str, Any] = {}
         self.world: dict[str, list[str]] = {}
@@ -52,7 +91,7 @@ class Runtime:
             return self
         self._started = True
         try:
-            self.devices = self.deployment.build_devices(self.host)
+            self.devices = build_devices(self.deployment, self.host)
             for name, dev in self.devices.items():
                 try:
                     dev.configure()

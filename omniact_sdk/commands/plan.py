@@ -29,10 +29,10 @@ def run(args: argparse.Namespace) -> int:
     from ..config import load_deployment
     from ..errors import ConfigError
     from ..planners.dry_run import dry_run
-    from ..runtime import Runtime
+    from ..runtime import Runtime, plugin_host
 
     deployment = load_deployment(args.config)
-    planners = deployment.plugin_host().planners()
+    planners = plugin_host(deployment).planners()
     name = args.planner or deployment.planner.name
     if name not in planners:
         known = ", ".join(sorted(planners)) or "none"

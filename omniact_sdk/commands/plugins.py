@@ -17,9 +17,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..config import load_deployment
+    from ..runtime import plugin_host
 
     deployment = load_deployment(args.config)
-    host = deployment.plugin_host(strict=True if args.strict else None)
+    host = plugin_host(deployment, strict=True if args.strict else None)
     records = host.records()
     if args.json:
         print_json([r.as_dict() for r in records])

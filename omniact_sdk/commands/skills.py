@@ -18,8 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..config import load_deployment
+    from ..runtime import plugin_host
 
-    host = load_deployment(args.config).plugin_host()
+    host = plugin_host(load_deployment(args.config))
     registry = host.skills()
     if args.json:
         if args.openai:

@@ -8,6 +8,7 @@ from omniact_sdk.config import load_deployment, parse_deployment, section
 from omniact_sdk.errors import ConfigError
 from omniact_sdk.hal import MobileBase
 from omniact_sdk.plugins import PluginHost, hookimpl
+from omniact_sdk.runtime import build_devices, plugin_host
 from pydantic import BaseModel
 
 
@@ -41,7 +42,7 @@ def test_devices_are_built_with_validated_config(tmp_path):
 driver = "fake.base"
 config = { locations = { entrance = { x = 1.0, y = 2.0 } }, max_speed = 0.4 }
 ''')
-    devices = load_deployment(path).build_devices(_host())
+    devices = build_devices(load_deployment(path), _host())
     assert devices["robot"].config.max_speed == 0.4
     assert devices["robot"].name == "robot"
 
@@ -56,7 +57,7 @@ config = { locations = { entrance = { x = 1.0, y = 2.0 } }, max_speed = 0.4 }
 )
 def test_device_errors_name_the_key(text, fragment):
     with pytest.raises(ConfigError, match=fragment.replace(".", r"\.").replace("(", r"\(")):
-        parse_deployment(text).build_devices(_host())
+        build_devices(parse_deployment(text), _host())
 
 
 @pytest.mark.parametrize(
@@ -91,5 +92,5 @@ def test_settings_sections_validate_with_the_plugins_model():
 
 def test_plugins_section_drives_the_host():
     dep = parse_deployment('[plugins]\nblock = ["web_tools.*"]\nstrict = true')
-    host = dep.plugin_host(environ={})
+    host = plugin_host(dep, environ={})
     assert host.is_blocked("web_tools.geocode") and host.strict

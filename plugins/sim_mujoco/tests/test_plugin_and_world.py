@@ -47,12 +47,13 @@ config = { world = "desk", camera = "front", width = 160, height = 120 }
 
 def test_deployment_devices_share_one_world(make_plugin_host: Callable[..., Any]) -> None:
     from omniact_sdk.config import parse_deployment
+    from omniact_sdk.runtime import build_devices
 
     from omniact_sim_mujoco.drivers import SimArm
     from omniact_sim_mujoco.registry import WorldRegistry
 
     host = make_plugin_host("sim_mujoco.*")
-    devices = parse_deployment(DEPLOYMENT).build_devices(host)
+    devices = build_devices(parse_deployment(DEPLOYMENT), host)
     registry = WorldRegistry()
     for d in devices.values():  # a private registry, so nothing leaks into other tests
         d._registry = registry
