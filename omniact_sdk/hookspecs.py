@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from .runtime import Runtime
     from .simulation import Simulator
     from .skills import Skill
+    from .world import WorldNames
 
 _hookspec = pluggy.HookspecMarker("omniact")
 
@@ -203,13 +204,30 @@ def omniact_runtime_started(runtime: Runtime) -> None:
     """Called once when a deployment has started: its devices are active and
     ``runtime.settings`` / ``runtime.resources`` are in place, before the first
     request. Start what your settings ask for (simulated devices, an embedded
-    broker), add the names you know to ``runtime.world`` (``devices``,
-    ``places``, ``objects``, ``containers``) and register clean-up with
-    ``runtime.on_close(callback)``. An exception aborts the start.
+    broker) and register clean-up with ``runtime.on_close(callback)``; names
+    for planners go through :func:`omniact_world_names`. An exception aborts
+    the start.
 
     :param runtime: the :class:`~omniact_sdk.runtime.Runtime` being started.
 
     Since 0.1.
+    """
+
+
+@_hookspec
+def omniact_world_names(runtime: Runtime) -> Optional[WorldNames]:
+    """The names this plugin knows in a started deployment (its scenes' objects
+    and places, the devices it discovered), for planner grounding. Every
+    plugin's answer is combined in registration order without verbatim
+    duplicates; ``[settings.world]`` replaces a key at the end. Called whenever
+    a planner needs the names (each request), so it may reflect what was
+    discovered since the start.
+
+    :param runtime: the started :class:`~omniact_sdk.runtime.Runtime`.
+    :returns: a :class:`~omniact_sdk.world.WorldNames` (or a ``{key: [names]}``
+        mapping), or None when it knows none.
+
+    Since 0.2.
     """
 
 

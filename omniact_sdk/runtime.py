@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from .hal.device import Device
     from .plugins import PluginHost
     from .skills import SkillRegistry
+    from .world import WorldNames
 
 log = logging.getLogger("omniact.runtime")
 
@@ -79,7 +80,7 @@ class Runtime:
         self.host = host or plugin_host(self.deployment)
         self.settings: dict[str, dict[str, Any]] = self.deployment.settings
         self.resources: dict[str, Any] = {}
-        self.world: dict[str, list[str]] = {}
+        self._added_names = _empty_world()
         self.devices: dict[str, "Device"] = {}
         self.registry: "SkillRegistry" = self.host.skills()
         self._closers: list[Callable[[], Any]] = []
@@ -150,33 +151,32 @@ class Runtime:
             ctx.cancel = cancel
         return ctx
 
-    def merge_world(self, names: dict[str, list[str]]) -> None:
-        """Add names (``"canonical|alias"`` entries) without duplicating what plugins
-        already contributed: an entry sharing a name with an existing one lends it
-        its aliases; an unknown one is appended."""
-        for key, entries in names.items():
-            bucket = self.world.setdefault(key, [])
-            for entry in entries:
-                new = [n.strip() for n in entry.split("|") if n.strip()]
-                hits = [i for i, old in enumerate(bucket)
-                        if {n.lower() for n in old.split("|")} & {n.lower() for n in new}]
-                if not hits:
-                    bucket.append("|".join(new))
-                    continue
-                for i in hits:
-                    have = bucket[i].split("|")
-                    lowered = {h.lower() for h in have}
-                    bucket[i] = "|".join(have + [n for n in new if n.lower() not in lowered])
+    def add_world_names(self, names: "WorldNames | Mapping[str, list[str]]") -> None:
+        """Names the caller knows on top of what plugins contribute (a task suite's
+        aliases): an entry sharing a name with a contributed one lends it its aliases."""
+        from .world import WorldNames
 
-    def world_names(self) -> dict[str, list[str]]:
-        """Names for planner grounding: plugin contributions, then ``[settings.world]``
-        (which replaces a key entirely)."""
-        names = {k: list(v) for k, v in self.world.items()}
-        for key, value in (self.settings.get("world") or {}).items():
+        self._added_names.lend_aliases(names if isinstance(names, WorldNames) else WorldNames.from_mapping(names))
+
+    def world(self) -> "WorldNames":
+        """Names for planner grounding: what plugins contribute (``omniact_world_names``,
+        combined without verbatim duplicates), the names added with
+        :meth:`add_world_names`, then ``[settings.world]``, which replaces a key entirely."""
+        from .world import WorldNames
+
+        names = WorldNames()
+        for part in reversed(self.host.pm.hook.omniact_world_names(runtime=self)):  # registration order
+            names.extend(part if isinstance(part, WorldNames) else WorldNames.from_mapping(part))
+        names.lend_aliases(self._added_names)
+        table = self.settings.get("world") or {}
+        for key, value in table.items():
             if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
                 raise ConfigError(f"settings.world.{key}: expected a list of names")
-            names[key] = list(value)
-        return names
+        return names.replace(table)
+
+    def world_names(self) -> dict[str, list[str]]:
+        """:meth:`world` as the ``{key: [entries]}`` dict planners take."""
+        return self.world().as_dict()
 
     # -- components named by the deployment file ------------------------------
     def _component(self, kind: str, table: dict[str, Any], name: str, options: dict[str, Any]) -> Any:
@@ -222,6 +222,12 @@ class Runtime:
             raise ConfigError(f"memory: {exc}") from None
         self.resources["memory"] = memory
         return memory
+
+
+def _empty_world() -> "WorldNames":
+    from .world import WorldNames
+
+    return WorldNames()
 
 
 def _takes(factory: Callable[..., Any], keyword: str) -> bool:

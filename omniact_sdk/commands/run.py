@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 from ._common import add_config_argument
+
+if TYPE_CHECKING:
+    from ..skills import SkillRegistry
 
 HELP = "run one request end to end (plan, execute, verify) and write a run folder"
 
@@ -27,15 +31,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as JSON at the end")
 
 
-def transcribe(path: str) -> str:
-    """Offline ASR with a grammar built from the paper's action set and the
-    default household names: a small grammar recognises far better than one
-    over every installed tool."""
-    from ..planners.standins import standin_registry
-    from ..planners.world import default_world
+def transcribe(path: str, registry: "SkillRegistry", world: Mapping[str, Sequence[str]]) -> str:
+    """Offline ASR with a grammar built from the deployment's skills and names:
+    what the intent planner can understand is what the recogniser listens for."""
     from ..speech.asr import PocketsphinxRecognizer
 
-    recognizer = PocketsphinxRecognizer.for_planner(standin_registry(), default_world())
+    recognizer = PocketsphinxRecognizer.for_planner(registry, world)
     return recognizer.transcribe_wav(path).text
 
 
@@ -58,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
             session.runtime.resources["speech_out"] = speech_out(args.say)
         request = args.request
         if args.speech:
-            request = transcribe(args.speech)
+            request = transcribe(args.speech, session.runtime.registry, session.runtime.world_names())
             print(f"heard: {request!r}", file=sys.stderr if args.json else sys.stdout)
             if not request.strip():
                 raise ConfigError(f"nothing was recognised in {args.speech}")

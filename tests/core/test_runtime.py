@@ -9,6 +9,7 @@ from omniact_sdk.errors import ConfigError
 from omniact_sdk.hal import Camera, LifecycleState
 from omniact_sdk.plugins import PluginHost, hookimpl
 from omniact_sdk.runtime import Runtime, StartupError
+from omniact_sdk.world import WorldNames
 
 EVENTS: list[str] = []
 
@@ -34,9 +35,12 @@ class Plugin:
     @hookimpl
     def omniact_runtime_started(self, runtime):
         EVENTS.append("started")
-        runtime.world.setdefault("places", []).append("lab")
         runtime.on_close(lambda: EVENTS.append("closer 1"))
         runtime.on_close(lambda: EVENTS.append("closer 2"))
+
+    @hookimpl
+    def omniact_world_names(self, runtime):
+        return WorldNames(places=["lab"])
 
     @hookimpl
     def omniact_runtime_stopping(self, runtime):
@@ -88,9 +92,23 @@ def test_context_shares_devices_settings_resources():
         assert rt.resources["k"] == 42 and ctx.settings["x"] == {"y": 1} and "cam" in ctx.devices
 
 
-def test_merge_world_adds_aliases_without_duplicates():
-    rt = _runtime("")
-    rt.world = {"objects": ["bowl 1|bowl_1|bowl", "bowl 2|bowl_2|bowl", "cup"]}
-    rt.merge_world({"objects": ["bowl", "cup|mug", "umbrella"], "places": ["entrance|entrance area"]})
-    assert rt.world["objects"] == ["bowl 1|bowl_1|bowl", "bowl 2|bowl_2|bowl", "cup|mug", "umbrella"]
-    assert rt.world["places"] == ["entrance|entrance area"]
+def test_added_names_lend_aliases_without_duplicates():
+    names = WorldNames(objects=["bowl 1|bowl_1|bowl", "bowl 2|bowl_2|bowl", "cup"])
+    names.lend_aliases({"objects": ["bowl", "cup|mug", "umbrella"], "places": ["entrance|entrance area"]})
+    assert names.objects == ["bowl 1|bowl_1|bowl", "bowl 2|bowl_2|bowl", "cup|mug", "umbrella"]
+    assert names.places == ["entrance|entrance area"]
+
+
+def test_plugin_names_combine_then_added_names_then_settings():
+    class Other:
+        @hookimpl
+        def omniact_world_names(self, runtime):
+            return {"places": ["lab", "kitchen"], "light_devices": ["desk lamp"]}
+
+    rt = _runtime('[settings.world]\nobjects = ["cup"]')
+    rt.host.register(Other(), name="t.other")
+    rt.add_world_names({"places": ["kitchen|galley"]})
+    with rt:
+        assert rt.world_names() == {"places": ["lab", "kitchen|galley"], "objects": ["cup"],
+                                    "light_devices": ["desk lamp"]}
+

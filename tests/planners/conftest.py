@@ -1,5 +1,5 @@
 """Fixtures of the planner tests: the canned model server (a real HTTP server
-process on loopback), the paper's stand-in skills, and a tiny home world that
+process on loopback), the paper's skills (a fixture plugin), and a tiny home world that
 executes calls so the intent planner's closed loop can be exercised."""
 
 from __future__ import annotations
@@ -16,8 +16,7 @@ import pytest
 
 from omniact_sdk.actions import CallOutcome, PlannerStep, ResultCode, SkillCall, SkillResult, StepFeedback
 from omniact_sdk.planners.base import PlanningContext
-from omniact_sdk.planners.standins import standin_registry
-from omniact_sdk.planners.world import default_world
+from omniact_sdk.testing.paper_world import paper_world
 
 HERE = Path(__file__).parent
 
@@ -55,14 +54,26 @@ def server(canned_server: CannedServer) -> CannedServer:
     return canned_server
 
 
+@pytest.fixture(scope="session")
+def paper_registry() -> Any:
+    """The skills of the fixture plugin (the paper's action table), loaded through a plugin host."""
+    from omniact_sdk.plugins import PluginHost
+
+    from .paper_skills import PaperSkills
+
+    host = PluginHost(autoload=False, builtins=False, environ={})
+    host.register(PaperSkills(), name="test.paper_skills")
+    return host.skills()
+
+
 @pytest.fixture
-def registry() -> Any:
-    return standin_registry()
+def registry(paper_registry: Any) -> Any:
+    return paper_registry
 
 
 @pytest.fixture
 def world() -> dict[str, list[str]]:
-    return default_world()
+    return paper_world()
 
 
 @dataclass
@@ -132,7 +143,7 @@ def run_loop(planner: Any, request: str, registry: Any, home: HomeWorld, *,
              world: Optional[dict[str, list[str]]] = None, max_steps: int = 40,
              extra: Optional[dict[str, Any]] = None) -> LoopTrace:
     """The agent loop in miniature: plan, validate, execute, feed back."""
-    ctx = PlanningContext(request=request, registry=registry, world=world or default_world(), extra=extra or {})
+    ctx = PlanningContext(request=request, registry=registry, world=world or paper_world(), extra=extra or {})
     steps: list[PlannerStep] = []
     for number in range(1, max_steps + 1):
         ctx.step_number = number

@@ -22,24 +22,24 @@ def test_data_covers_the_paper_table() -> None:
     assert sum(c["kind"] == "rephrasing" for c in CASES) >= 30
 
 
-def _planned(request: str, registry: Any) -> tuple[list[dict[str, Any]], bool, Any]:
-    result = dry_run(IntentPlanner(), request, registry)
+def _planned(request: str, registry: Any, world: Any) -> tuple[list[dict[str, Any]], bool, Any]:
+    result = dry_run(IntentPlanner(), request, registry, world=world)
     calls = result.as_json()
     report = bool(calls) and calls[-1]["action"] == "speak"
     return (calls[:-1] if report else calls), report, result
 
 
 @pytest.mark.parametrize("case", CASES, ids=[f"{c['task']}:{c['request'][:40]}" for c in CASES])
-def test_request_resolves_to_expected_calls(case: dict[str, Any], registry: Any) -> None:
-    calls, report, result = _planned(case["request"], registry)
+def test_request_resolves_to_expected_calls(case: dict[str, Any], registry: Any, world: Any) -> None:
+    calls, report, result = _planned(case["request"], registry, world)
     assert result.question is None, result.question
     assert calls == case["calls"]
     assert report is case["report"]
 
 
 @pytest.mark.parametrize("case", DATA["unmatched"], ids=[c["request"][:40] for c in DATA["unmatched"]])
-def test_unresolvable_clause_is_a_question(case: dict[str, Any], registry: Any) -> None:
-    result = dry_run(IntentPlanner(), case["request"], registry)
+def test_unresolvable_clause_is_a_question(case: dict[str, Any], registry: Any, world: Any) -> None:
+    result = dry_run(IntentPlanner(), case["request"], registry, world=world)
     assert result.calls == []  # nothing runs before the user answers
     assert result.question is not None
     for word in case["question_contains"]:

@@ -16,7 +16,7 @@ from omniact_sdk.models import ModelTimeoutError, OpenAIChatClient
 from omniact_sdk.planners.base import PlanningContext
 from omniact_sdk.planners.errors import PlannerError
 from omniact_sdk.planners.llm import LLMPlanner, extract_json, make_llm_planner
-from omniact_sdk.planners.world import default_world
+from omniact_sdk.testing.paper_world import paper_world
 
 GOOD = {
     "current_step_analysis": {"visual_state": "tray with pillbox", "task_progress": "nothing done",
@@ -36,7 +36,7 @@ def _planner(server: Any, **kw: Any) -> LLMPlanner:
 
 def _ctx(registry: Any, **kw: Any) -> PlanningContext:
     return PlanningContext(request="Pick up the pillbox from the tray and put it into the basket.",
-                           registry=registry, world=default_world(), **kw)
+                           registry=registry, world=paper_world(), **kw)
 
 
 def test_valid_step(server: Any, registry: Any) -> None:

@@ -23,18 +23,18 @@ def real_registry() -> Any:
     return PluginHost().skills()
 
 
-def test_real_templates_compile(real_registry: Any) -> None:
-    matcher = IntentPlanner().matcher(real_registry)
+def test_real_templates_compile(real_registry: Any, world: Any) -> None:
+    matcher = IntentPlanner().matcher(real_registry, world)
     assert matcher.problems == []
 
 
 @pytest.mark.parametrize("case", PAPER, ids=[c["task"] for c in PAPER])
-def test_paper_request_with_installed_plugins(case: dict[str, Any], real_registry: Any) -> None:
+def test_paper_request_with_installed_plugins(case: dict[str, Any], real_registry: Any, world: Any) -> None:
     needed = {c["action"] for c in case["calls"]}
     missing = sorted(n for n in needed if n not in real_registry)
     if missing:
         pytest.skip(f"skills not installed: {', '.join(missing)}")
-    result = dry_run(IntentPlanner(), case["request"], real_registry)
+    result = dry_run(IntentPlanner(), case["request"], real_registry, world=world)
     assert result.question is None, result.question
     planned = [c for c in result.as_json() if c["action"] != "speak"]
     assert [c["action"] for c in planned] == [c["action"] for c in case["calls"]]
@@ -45,27 +45,24 @@ def test_paper_request_with_installed_plugins(case: dict[str, Any], real_registr
                 assert got["parameters"][key] == value, (got, want)
 
 
-def test_plural_object_with_several_instances_becomes_one_call_each():
+def test_plural_object_with_several_instances_becomes_one_call_each(registry: Any):
     from omniact_sdk.planners.intent import IntentPlanner
-    from omniact_sdk.planners.standins import standin_registry
 
     world = {"objects": ["bowl 1|bowl_1|bowl", "bowl 2|bowl_2|bowl", "cup"], "containers": ["basket", "table"]}
-    result = dry_run(IntentPlanner(), "put the bowls into the basket", standin_registry(), world=world)
+    result = dry_run(IntentPlanner(), "put the bowls into the basket", registry, world=world)
     picks = [c for c in result.as_json() if c["action"] == "pick_and_place"]
     assert [c["parameters"]["item_name"] for c in picks] == ["bowl 1", "bowl 2"]
-    single = dry_run(IntentPlanner(), "put the cup into the basket", standin_registry(), world=world)
+    single = dry_run(IntentPlanner(), "put the cup into the basket", registry, world=world)
     assert [c["parameters"]["item_name"] for c in single.as_json() if c["action"] == "pick_and_place"] == ["cup"]
 
 
-def test_cyber_timeout_is_retried_once_then_reported():
+def test_cyber_timeout_is_retried_once_then_reported(registry: Any, world: Any):
     from omniact_sdk.actions import CallOutcome, ResultCode, SkillResult, StepFeedback
     from omniact_sdk.planners.base import PlanningContext
     from omniact_sdk.planners.intent import IntentPlanner
-    from omniact_sdk.planners.standins import standin_registry
 
-    registry = standin_registry()
     planner = IntentPlanner()
-    ctx = PlanningContext(request="turn on the entrance light", registry=registry)
+    ctx = PlanningContext(request="turn on the entrance light", registry=registry, world=world)
     actions = []
     for _ in range(6):
         step = planner.next_step(ctx)

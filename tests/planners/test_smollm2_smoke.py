@@ -96,17 +96,16 @@ class _Recorder:
         return step
 
 
-def test_llm_planner_dry_run_through_llama_cpp_server(llama_server: str) -> None:
+def test_llm_planner_dry_run_through_llama_cpp_server(llama_server: str, paper_registry: Any) -> None:
     from omniact_sdk.models import OpenAIChatClient
     from omniact_sdk.planners.dry_run import dry_run
     from omniact_sdk.planners.errors import PlannerError
     from omniact_sdk.planners.llm import LLMPlanner
-    from omniact_sdk.planners.standins import standin_registry
-    from omniact_sdk.planners.world import default_world
+    from omniact_sdk.testing.paper_world import paper_world
     from omniact_sdk.skills import SkillRegistry
 
     registry = SkillRegistry()
-    for skill in standin_registry():
+    for skill in paper_registry:
         if skill.name in SKILLS:
             registry.register(skill)
     client = OpenAIChatClient(llama_server, model="smollm2", timeout=120, max_retries=0,
@@ -114,7 +113,7 @@ def test_llm_planner_dry_run_through_llama_cpp_server(llama_server: str) -> None
     planner = _Recorder(LLMPlanner(client, max_repairs=1))
     started = time.monotonic()
     try:
-        result = dry_run(planner, "Turn on the entrance light.", registry, world=default_world(), max_steps=2)
+        result = dry_run(planner, "Turn on the entrance light.", registry, world=paper_world(), max_steps=2)
         calls, question = result.calls, result.question
     except PlannerError as exc:  # a 135M model rarely says it is done: two steps are enough for the path
         assert "did not finish within 2 steps" in str(exc)

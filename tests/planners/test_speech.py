@@ -25,11 +25,11 @@ L3 = ("Check whether it is going to rain today, turn on the entrance light, go t
 
 
 @pytest.fixture(scope="module")
-def recognizer() -> Any:
-    from omniact_sdk.planners.standins import standin_registry
+def recognizer(paper_registry: Any) -> Any:
     from omniact_sdk.speech.asr import PocketsphinxRecognizer
+    from omniact_sdk.testing.paper_world import paper_world
 
-    return PocketsphinxRecognizer.for_planner(standin_registry())
+    return PocketsphinxRecognizer.for_planner(paper_registry, paper_world())
 
 
 def test_round_trip_speech_to_plan_to_spoken_report(tmp_path: Path, recognizer: Any, registry: Any, loop: Any,

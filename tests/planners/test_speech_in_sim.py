@@ -26,7 +26,12 @@ def test_spoken_request_is_executed_in_sim_and_the_report_spoken(tmp_path):
     suite = load_suite()
     task = suite.task("n-l3-rain-umbrella")
     tts = EspeakTTS(rate=150)
-    heard = transcribe(str(tts.synthesize(task.request, tmp_path / "request.wav")))
+    from omniact_sdk.config import load_deployment
+    from omniact_sdk.runtime import Runtime
+
+    with Runtime(load_deployment("embedded")) as rt:  # the grammar comes from the deployment's real skills and names
+        registry, world = rt.registry, rt.world_names()
+    heard = transcribe(str(tts.synthesize(task.request, tmp_path / "request.wav")), registry, world)
     assert "umbrella" in heard and "entrance light" in heard
 
     spoken = WavSpeechOut(tmp_path / "spoken", tts)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 
 from ...actions import ActionType, PlannerStep, ResultCode, SkillCall, StepAnalysis, StepFeedback
-from ..world import default_world, names_of
+from ..world import names_of
 from .clauses import split_atoms
 from .matcher import REPORT_SENTENCES, IntentMatcher, Unmatched
 from .report import ItemRecord, compose_report, describe_call, is_informational, is_physical
@@ -79,7 +79,7 @@ class IntentPlanner:
             raise ValueError(f"report must be one of {', '.join(REPORT_POLICIES)}, not {report!r}")
         if max_retries < 0:
             raise ValueError("max_retries must be >= 0")
-        self.world = {k: list(v) for k, v in (world or default_world()).items()}
+        self.world = {k: list(v) for k, v in (world or {}).items()}  # usually the context brings the names
         self.max_retries = max_retries
         self.cyber_retries = max(0, cyber_retries)
         self.defaults = {**DEFAULTS, **dict(defaults or {})}

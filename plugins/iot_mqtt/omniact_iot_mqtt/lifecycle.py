@@ -1,20 +1,21 @@
 """Entry point ``iot_mqtt.runtime``: deployment start-up for MQTT.
 
 When the deployment starts, the hub is created (starting the embedded broker if
-no ``url`` is configured), the simulated default home is started on it if
-``simulate_devices`` is set, and the devices found through discovery are added
-to the planner's known names. Everything is stopped when the deployment closes.
+no ``url`` is configured) and the simulated default home is started on it if
+``simulate_devices`` is set; the devices found through discovery are the names
+this plugin gives planners (``omniact_world_names``). Everything is stopped when the deployment closes.
 """
 
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Optional
 
 from omniact_sdk.plugins import hookimpl
 
 if TYPE_CHECKING:
     from omniact_sdk.runtime import Runtime
+    from omniact_sdk.world import WorldNames
 
 log = logging.getLogger("omniact.iot_mqtt")
 
@@ -47,21 +48,29 @@ def omniact_runtime_started(runtime: "Runtime") -> None:
         return
     if settings.simulate_devices:
         _await_simulated(hub, runtime.resources["iot_mqtt.simulated_home"], settings.connect_timeout)
-    names = runtime.world.setdefault("devices", [])
-    options = runtime.world.setdefault("options", [])
+
+
+@hookimpl
+def omniact_world_names(runtime: "Runtime") -> Optional["WorldNames"]:
+    """The devices found through discovery, all together and per kind."""
+    from omniact_sdk.world import WorldNames
+
+    from .hub import RESOURCE_KEY
+
+    hub = runtime.resources.get(RESOURCE_KEY)
+    if hub is None:
+        return None
+    names = WorldNames()
     for spec in hub.devices():
         label = "|".join(dict.fromkeys(l.lower() for l in spec.labels()))
-        if label not in names:
-            names.append(label)
         # Per kind as well ("light_devices"): a light skill must not be offered the audio player.
-        by_kind = runtime.world.setdefault(f"{spec.kind}_devices", [])
-        if label not in by_kind:
-            by_kind.append(label)
+        names.extend({"devices": [label], f"{spec.kind}_devices": [label]})
         choices = spec.capabilities.get("options")
         if isinstance(choices, list) and choices:
             # "device=opt;opt": what a select device accepts, so a planner can ask instead of guessing.
-            for name in dict.fromkeys(l.lower() for l in spec.labels()):
-                options.append(f"{name}=" + ";".join(str(c) for c in choices))
+            names.get("options").extend(f"{name}=" + ";".join(str(c) for c in choices)
+                                        for name in dict.fromkeys(l.lower() for l in spec.labels()))
+    return names if names.keys() else None
 
 
 def _await_simulated(hub: object, home: object, timeout: float) -> None:

@@ -37,19 +37,21 @@ class _Skills:
 
 class _Names:
     @hookimpl
-    def omniact_runtime_started(self, runtime: Any) -> None:
-        """Tell planners the names this deployment's simulated scenes know."""
+    def omniact_world_names(self, runtime: Any) -> Any:
+        """The names this deployment's simulated scenes know."""
+        from omniact_sdk.world import WorldNames
+
         from .names import scene_names
 
+        names = WorldNames()
         seen: set[int] = set()
         for device in runtime.devices.values():
             world = getattr(device, "_world", None)
             if world is None or id(world) in seen:
                 continue
             seen.add(id(world))
-            for key, names in scene_names(world.scene).items():
-                bucket = runtime.world.setdefault(key, [])
-                bucket.extend(n for n in names if n not in bucket)
+            names.extend(scene_names(world.scene))
+        return names if names.keys() else None
 
     @hookimpl
     def omniact_monitor_calibration(self, runtime: Any) -> Any:

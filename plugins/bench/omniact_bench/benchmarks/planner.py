@@ -52,10 +52,10 @@ def _ms(values: list[float]) -> dict[str, float]:
             "max_ms": 1000 * values[-1], "n": len(values)}
 
 
-def bench_matching(registry: Any, requests: list[str], repeats: int) -> dict[str, float]:
+def bench_matching(registry: Any, world: dict[str, list[str]], requests: list[str], repeats: int) -> dict[str, float]:
     from omniact_sdk.planners.intent import IntentPlanner
 
-    planner = IntentPlanner()
+    planner = IntentPlanner(world=world)
     planner.parse(requests[0], registry)  # compile once, as a deployment does at start
     times = []
     for _ in range(repeats):
@@ -66,7 +66,8 @@ def bench_matching(registry: Any, requests: list[str], repeats: int) -> dict[str
     return _ms(times)
 
 
-def bench_intent_steps(registry: Any, requests: list[str], repeats: int) -> dict[str, float]:
+def bench_intent_steps(registry: Any, world: dict[str, list[str]], requests: list[str],
+                       repeats: int) -> dict[str, float]:
     """Per-step cost of the intent planner's loop after parsing (feedback absorb + next call + report)."""
     from omniact_sdk.actions import CallOutcome, SkillResult, StepFeedback
     from omniact_sdk.planners.base import PlanningContext
@@ -77,7 +78,7 @@ def bench_intent_steps(registry: Any, requests: list[str], repeats: int) -> dict
     for _ in range(repeats):
         for r in requests:
             planner.reset()
-            ctx = PlanningContext(request=r, registry=registry)
+            ctx = PlanningContext(request=r, registry=registry, world=world)
             planner.next_step(ctx)  # first step includes parsing (timed in matching)
             for n in range(2, 40):
                 last = planner._awaiting  # noqa: SLF001 - benchmark of this very loop
@@ -113,13 +114,12 @@ class _Instant(BaseHTTPRequestHandler):
         self.wfile.write(self.answer)
 
 
-def bench_llm_steps(registry: Any, steps: int) -> dict[str, float]:
+def bench_llm_steps(registry: Any, world: dict[str, list[str]], steps: int) -> dict[str, float]:
     """LLM planner per step minus the time inside the HTTP call (the model's time)."""
     from omniact_sdk.actions import CallOutcome, SkillCall, SkillResult, StepFeedback
     from omniact_sdk.models import OpenAIChatClient
     from omniact_sdk.planners.base import PlanningContext
     from omniact_sdk.planners.llm import LLMPlanner
-    from omniact_sdk.planners.world import default_world
 
     step = {"current_step_analysis": {"visual_state": "", "task_progress": "", "next_action_reasoning": ""},
             "next_step": {"step_number": 1, "agent": "", "location": "", "action": "navigate_to",
@@ -136,7 +136,7 @@ def bench_llm_steps(registry: Any, steps: int) -> dict[str, float]:
         call = SkillCall(action="navigate_to", parameters={"target_location": "entrance"})
         history = [StepFeedback(step_number=i, outcomes=[CallOutcome(call=call, result=SkillResult.success(
             "arrived", location="entrance"), state_update="the robot is at the entrance")]) for i in range(1, 9)]
-        ctx = PlanningContext(request=_FALLBACK[5], registry=registry, world=default_world(), history=history,
+        ctx = PlanningContext(request=_FALLBACK[5], registry=registry, world=world, history=history,
                               memory_context="User prefers short reports.\n" * 10)
         planner.next_step(ctx)
         overhead = []
@@ -194,8 +194,6 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="omniact bench planner", description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="small sizes for CI smoke")
     parser.add_argument("--out", default="benchmarks/results", help="folder for planner.json / planner.csv")
-    parser.add_argument("--skills", choices=("standins", "installed"), default="standins",
-                        help="skills for the overhead measures: the paper's stand-ins (default) or the installed ones")
     parser.add_argument("--split", choices=("dev", "heldout", "all", "none"), default="all",
                         help="which everyday-request split(s) to score (default all; none: overheads only)")
     parser.add_argument("--config", default="embedded",
@@ -205,24 +203,17 @@ def main(argv: Optional[list[str]] = None) -> int:
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
     understanding: dict[str, Any] = {}
+    # Understanding and overheads both plan with what `omniact run` plans with: the deployment's skills and names.
+    registry, world = deployment_names(args.config)
     if args.split != "none":
-        registry_u, world = deployment_names(args.config)
         splits = ["dev", "heldout"] if args.split == "all" else [args.split]
-        understanding = bench_understanding(registry_u, world, splits, limit=40 if args.quick else None)
-    if args.skills == "installed":
-        from omniact_sdk.plugins import PluginHost
-
-        registry = PluginHost().skills()
-    else:
-        from omniact_sdk.planners.standins import standin_registry
-
-        registry = standin_registry()
+        understanding = bench_understanding(registry, world, splits, limit=40 if args.quick else None)
     requests = _requests()
     repeats = 1 if args.quick else 5
     rows = {
-        "intent_match_per_request": bench_matching(registry, requests, repeats),
-        "intent_planner_per_step": bench_intent_steps(registry, requests, repeats),
-        "llm_planner_overhead_per_step": bench_llm_steps(registry, 20 if args.quick else 200),
+        "intent_match_per_request": bench_matching(registry, world, requests, repeats),
+        "intent_planner_per_step": bench_intent_steps(registry, world, requests, repeats),
+        "llm_planner_overhead_per_step": bench_llm_steps(registry, world, 20 if args.quick else 200),
     }
     if understanding:
         print(f"understanding ({args.config} deployment; targets on heldout: exact >= 0.90, wrong <= 0.01, "
@@ -233,13 +224,14 @@ def main(argv: Optional[list[str]] = None) -> int:
             s = block["summary"]
             print(f"{key:22} {s['cases']:5d} {s['exact_plan_rate']:6.3f} {s['wrong_action_rate']:6.3f} "
                   f"{s['ask_rate']:6.3f} {s['refusal_correct_rate']:9.3f} {s['median_ms']:9.1f} {s['p95_ms']:7.1f}")
-    print(f"planner benchmark ({args.skills} skills, {len(requests)} requests, target <= 5 ms per step)")
+    print(f"planner benchmark ({args.config} deployment's skills, {len(requests)} requests, "
+          "target <= 5 ms per step)")
     print(f"{'measure':32} {'median ms':>10} {'p95 ms':>8} {'max ms':>8} {'n':>6}")
     for name, r in rows.items():
         print(f"{name:32} {r['median_ms']:10.2f} {r['p95_ms']:8.2f} {r['max_ms']:8.2f} {r['n']:6d}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "planner.json").write_text(json.dumps({"skills": args.skills, "quick": args.quick, "results": rows,
+    (out / "planner.json").write_text(json.dumps({"skills": f"deployment {args.config}", "quick": args.quick, "results": rows,
                                                   "understanding": {k: v["summary"] for k, v in
                                                                     understanding.items()}},
                                                  indent=2), encoding="utf-8")

@@ -155,7 +155,7 @@ class TaskRunner:
             if self.speech_out is not None:
                 session.runtime.resources["speech_out"] = self.speech_out
             if self.suite.world is not None:  # the suite's aliases, on top of what the scene itself is called
-                session.runtime.merge_world({k: v for k, v in self.suite.world.model_dump().items() if v})
+                session.runtime.add_world_names({k: v for k, v in self.suite.world.model_dump().items() if v})
             result = session.handle(request or task.request, task_id=task.id,
                                     config={"suite": self.suite.name, "run": index, "configuration": self.config,
                                             "perturbed": setup.perturbed, "seed": setup.seed})

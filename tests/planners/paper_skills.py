@@ -1,7 +1,9 @@
-"""Stand-in skills with the paper's names, parameters and realistic sentence
-templates (Tables ur5e-actions / keenon-actions). They execute nothing: each
-returns OK with its parameters echoed. For planner tests and benchmarks where
-the real plugins are not installed; a deployment never loads them."""
+"""A fixture plugin for the planner tests: skills with the paper's names,
+parameters and sentence templates (Tables ur5e-actions / keenon-actions).
+They execute nothing: each returns OK with its parameters echoed. The tests
+pin the intent planner's behaviour on this fixed action table; what the real
+plugins' skills give is tested in test_real_plugins.py, and production
+(the speech grammar included) only ever uses the installed skills."""
 
 from __future__ import annotations
 
@@ -9,8 +11,9 @@ from typing import Literal, Optional
 
 from pydantic import Field
 
-from ..actions import ActionType, Domain, SkillResult
-from ..skills import Skill, SkillContext, SkillParams, SkillRegistry
+from omniact_sdk import hookimpl
+from omniact_sdk.actions import ActionType, Domain, SkillResult
+from omniact_sdk.skills import Skill, SkillContext, SkillParams
 
 
 class _Echo(Skill):
@@ -235,20 +238,20 @@ class GetObservation(_Echo):
     )
 
 
-STANDIN_SKILLS: tuple[type[Skill], ...] = (
+PAPER_SKILLS: tuple[type[Skill], ...] = (
     ControlLight, ControlAirConditioner, PlayAudio, SetHomeMode, QueryWeatherApi, WebSearch, GetChecklist,
     PickAndPlace, NavigateTo, GetObservation,
 )
 
 
-def standin_registry(*, with_core: bool = True) -> SkillRegistry:
-    """A registry of the stand-ins (plus ``speak`` and ``send_agent_message``)."""
-    registry = SkillRegistry()
-    if with_core:
-        from ..builtin import SendAgentMessage, Speak
+class PaperSkills:
+    """The plugin: the paper's action table plus the core's ``speak`` and ``send_agent_message``."""
 
-        registry.register(Speak(), owner="core")
-        registry.register(SendAgentMessage(), owner="core")
-    for cls in STANDIN_SKILLS:
-        registry.register(cls(), owner="standins")
-    return registry
+    @hookimpl
+    def omniact_register_skills(self, register):  # type: ignore[no-untyped-def]
+        from omniact_sdk.builtin import SendAgentMessage, Speak
+
+        register(Speak())
+        register(SendAgentMessage())
+        for cls in PAPER_SKILLS:
+            register(cls())
