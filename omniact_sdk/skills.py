@@ -149,6 +149,9 @@ class Skill(ABC):
     #: True for a skill that only reads (a lookup, an observation), False for one
     #: that changes something; None: inferred (sense actions read).
     informational: ClassVar[Optional[bool]] = None
+    #: What a report calls the source of this skill's results ("the weather service");
+    #: empty: "the" and the name in words.
+    source_label: ClassVar[str] = ""
     #: The world list of the devices a skill drives when it takes no device
     #: parameter ("climate_devices"): naming one of them in a request is about this skill.
     controls: ClassVar[str] = ""
@@ -157,6 +160,28 @@ class Skill(ABC):
     @abstractmethod
     def execute(self, params: Any, ctx: SkillContext) -> SkillResult:
         """Run the skill. Never raise for an expected failure: return a code."""
+
+    # -- how planners talk about it ----------------------------------------
+    def describe(self, params: Mapping[str, Any]) -> str:
+        """A short verb phrase for a call with ``params`` ("go to the entrance"), for
+        reports and progress notes. Default: the sentence template that fits the call
+        best, filled in; without one, the name and the values."""
+        from .phrases import render_call
+
+        phrase = render_call(self.sentences, params)
+        if phrase:
+            return phrase
+        args = ", ".join(str(v) for v in params.values() if v not in (None, "", "none"))
+        return self.name.replace("_", " ") + (f" ({args})" if args else "")
+
+    def is_informational(self) -> bool:
+        """Whether its results are what the user wants to hear (``informational``; sense actions by default)."""
+        if self.informational is not None:
+            return bool(self.informational)
+        return ActionType(self.action_type) is ActionType.SENSE
+
+    def label(self) -> str:
+        return self.source_label or "the " + self.name.replace("_", " ")
 
     # -- derived ---------------------------------------------------------
     def summary(self) -> str:

@@ -232,3 +232,37 @@ def test_context_device_lookup_errors():
     made = []
     assert ctx.resource("k", lambda: made.append(1) or "v") == "v"
     assert ctx.resource("k", lambda: made.append(1) or "w") == "v" and made == [1]
+
+
+def test_a_skill_describes_a_call_from_its_own_templates():
+    """Planners phrase calls through the skill (reports, progress), never by its name."""
+    from pydantic import Field
+
+    from omniact_sdk.actions import ActionType, Domain, SkillResult
+    from omniact_sdk.skills import Skill, SkillParams
+
+    class GoParams(SkillParams):
+        place: str = Field(max_length=40)
+        speed: str = "normal"
+
+    class Go(Skill):
+        """Drive somewhere."""
+        name = "drive_to"
+        action_type = ActionType.ACT
+        domain = Domain.PHYSICAL
+        Params = GoParams
+        sentences = ("(go|drive) [over] to [the] {place} [quickly]|speed=fast", "(go|drive) [over] to [the] {place}")
+
+        def execute(self, params, ctx):
+            return SkillResult.success()
+
+    class Look(Go):
+        name = "look_at"
+        action_type = ActionType.SENSE
+        sentences = ()
+
+    assert Go().describe({"place": "kitchen", "speed": "normal"}) == "go to the kitchen"
+    assert Go().describe({"place": "kitchen", "speed": "fast"}) == "go to the kitchen"
+    assert Look().describe({"place": "sofa", "speed": ""}) == "look at (sofa)"
+    assert not Go().is_informational() and Look().is_informational()
+    assert Go().label() == "the drive to"

@@ -20,6 +20,11 @@ class _Echo(Skill):
     def execute(self, params: SkillParams, ctx: SkillContext) -> SkillResult:
         return SkillResult.success("stand-in: not executed", **params.model_dump())
 
+    def describe(self, params):  # type: ignore[no-untyped-def]
+        """The phrases the planner tests pin (the skills phrase themselves; see each override)."""
+        args = ", ".join(f"{v}" for v in params.values() if v not in (None, "", "none"))
+        return self.name.replace("_", " ") + (f" ({args})" if args else "")
+
 
 class LightParams(SkillParams):
     device: str = Field(default="", description="light name")
@@ -31,6 +36,15 @@ class ControlLight(_Echo):
     """Turn a light on or off or set its brightness."""
 
     name = "control_light"
+
+    def describe(self, p):  # type: ignore[no-untyped-def]
+        if not p.get("device"):
+            return super().describe(p)
+        level = f" to {p['brightness']}%" if p.get("brightness") not in (None, "") else ""
+        action = p.get("action", "on")
+        if action in ("brighten", "dim", "toggle"):
+            return f"{action} the {p['device']}"
+        return f"turn {action} the {p['device']}{level}"
     action_type = ActionType.TOOL
     domain = Domain.CYBER
     Params = LightParams
@@ -120,6 +134,8 @@ class QueryWeatherApi(_Echo):
     """Weather or temperature query."""
 
     name = "query_weather_api"
+    informational = True
+    source_label = "the weather service"
     action_type = ActionType.TOOL
     domain = Domain.CYBER
     Params = WeatherParams
@@ -144,6 +160,8 @@ class WebSearch(_Echo):
     """Retrieve external information."""
 
     name = "web_search"
+    informational = True
+    source_label = "the web search"
     action_type = ActionType.TOOL
     domain = Domain.CYBER
     Params = SearchParams
@@ -158,6 +176,8 @@ class GetChecklist(_Echo):
     """Fetch the steps of a household checklist."""
 
     name = "get_checklist"
+    informational = True
+    source_label = "the checklist"
     action_type = ActionType.TOOL
     domain = Domain.CYBER
     Params = ChecklistParams
@@ -180,6 +200,12 @@ class PickAndPlace(_Echo):
     """Move a visible object in the arm's workspace."""
 
     name = "pick_and_place"
+
+    def describe(self, p):  # type: ignore[no-untyped-def]
+        if not p.get("item_name"):
+            return super().describe(p)
+        src = f" from the {p['source']}" if p.get("source") else ""
+        return f"move the {p['item_name']}{src} to the {p.get('target', 'target')}"
     action_type = ActionType.ACT
     domain = Domain.PHYSICAL
     agent = "ur5e_arm"
@@ -205,6 +231,9 @@ class NavigateTo(_Echo):
     """Navigate to a home location."""
 
     name = "navigate_to"
+
+    def describe(self, p):  # type: ignore[no-untyped-def]
+        return f"go to the {p['target_location']}" if p.get("target_location") else super().describe(p)
     action_type = ActionType.ACT
     domain = Domain.PHYSICAL
     agent = "keenon_robot"
@@ -224,6 +253,10 @@ class GetObservation(_Echo):
     """Take a fresh observation of a target or the current view."""
 
     name = "get_observation"
+    source_label = "the observation"
+
+    def describe(self, p):  # type: ignore[no-untyped-def]
+        return f"check the {p['target']}" if p.get("target") else "take a look"
     action_type = ActionType.SENSE
     domain = Domain.PHYSICAL
     Params = ObservationParams

@@ -17,13 +17,13 @@ from ...actions import ActionType, PlannerStep, ResultCode, SkillCall, StepAnaly
 from ..world import names_of
 from .clauses import split_atoms
 from .matcher import REPORT_SENTENCES, IntentMatcher, Unmatched
-from .report import ItemRecord, compose_report, describe_call, is_informational, is_physical
+from .report import ItemRecord, compose_report, describe_item, is_informational, is_physical
 from .resolve import BoundIntent, Question, bind
 from .semantic import SemanticParser
 from .understand import MAX_REQUEST_CHARS, clean_request, needs_drive, reorder, understand
 
 if TYPE_CHECKING:
-    from ...skills import SkillRegistry
+    from ...skills import Skill, SkillRegistry
     from ..base import PlanningContext
 
 log = logging.getLogger("omniact.planners.intent")
@@ -309,21 +309,21 @@ class IntentPlanner:
                 break
             if ActionType(later.skill.action_type) is ActionType.SENSE and later.status == "pending":
                 later.status = "skipped"
-                later.reason = f"I could not {describe_call(failed.call)}"
+                later.reason = f"I could not {describe_item(failed)}"
 
     def _emit(self, context: "PlanningContext") -> PlannerStep:
         assert self._plan is not None
         items = self._plan.items
         if self._retry is not None:
             item = items[self._retry]
-            observe = context.registry.find("get_observation")
+            observe = _observer(context.registry)
             if self.reobserve and not self._reobserved and observe is not None:
                 self._reobserved = True
                 return self._send(context, "reobserve", self._retry, self._observe_call(observe, item),
                                   f"{item.skill.name} failed ({item.error}); observing before retry "
                                   f"{item.attempts}/{self.max_retries}")
             return self._send(context, "call", self._retry, item.call,
-                              f"retrying {describe_call(item.call)} (attempt {item.attempts + 1})")
+                              f"retrying {describe_item(item)} (attempt {item.attempts + 1})")
         while self._cursor < len(items) and items[self._cursor].status == "skipped":
             self._cursor += 1
         if self._cursor < len(items):
@@ -369,7 +369,7 @@ class IntentPlanner:
         self._seen = len(context.history)
         sent = call.model_copy(update={"step_number": context.step_number, "location": self._location or ""})
         assert self._plan is not None
-        done = [describe_call(i.call) for i in self._plan.items if i.status == "done"]
+        done = [describe_item(i) for i in self._plan.items if i.status == "done"]
         visual = next((o.state_update for o in reversed(self._observations) if getattr(o, "state_update", "")), "")
         analysis = StepAnalysis(visual_state=visual,
                                 task_progress=("done: " + "; ".join(done)) if done else "nothing done yet",
@@ -409,3 +409,10 @@ def _norm(name: str) -> str:
     from .report import _norm as norm
 
     return norm(name)
+
+
+def _observer(registry: "SkillRegistry") -> Optional["Skill"]:
+    """The skill that looks before a retry: a sense action, preferably one that takes a ``target``."""
+    senses = [s for s in registry if ActionType(s.action_type) is ActionType.SENSE]
+    with_target = [s for s in senses if "target" in getattr(s.Params, "model_fields", {})]
+    return (with_target or senses or [None])[0]

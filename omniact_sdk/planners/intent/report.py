@@ -15,7 +15,6 @@ if TYPE_CHECKING:
     from ...skills import Skill
 
 MAX_REPORT_CHARS = 1900
-_INFO_TOOL = re.compile(r"^(query|get|search|web_search|read|list|lookup|find|check|fetch|weather)")
 _SEEN_KEYS = ("visible_objects", "objects_visible", "visible", "objects", "detected", "detections", "items_seen")
 _TEXT_KEYS = ("answer", "summary", "description", "caption", "scene", "forecast", "report", "text", "result",
               "steps", "items", "results", "content", "state", "value")
@@ -39,46 +38,31 @@ class ItemRecord:
 
 
 def is_informational(skill: "Skill") -> bool:
-    """Sense actions and query-like tools: their results are what the user wants to hear."""
+    """Sense actions and lookups: their results are what the user wants to hear (the skill says)."""
+    own = getattr(skill, "is_informational", None)
+    if callable(own):
+        return bool(own())
     declared = getattr(skill, "informational", None)
-    if declared is not None:
-        return bool(declared)
-    if ActionType(skill.action_type) is ActionType.SENSE:
-        return True
-    return ActionType(skill.action_type) is ActionType.TOOL and bool(_INFO_TOOL.match(skill.name))
-
-
-_LABELS = {"query_weather_api": "the weather service", "get_checklist": "the checklist",
-           "web_search": "the web search", "get_observation": "the observation"}
+    return bool(declared) if declared is not None else ActionType(skill.action_type) is ActionType.SENSE
 
 
 def _words(name: str) -> str:
     return name.replace("_", " ")
 
 
-def label(name: str) -> str:
-    return _LABELS.get(name, "the " + _words(name))
+def label(skill: "Skill") -> str:
+    """What the report calls the source of a skill's results ("the weather service")."""
+    own = getattr(skill, "label", None)
+    return own() if callable(own) else "the " + _words(skill.name)
 
 
-def describe_call(call: SkillCall) -> str:
-    """A short verb phrase for a call ("go to the entrance")."""
-    p = call.parameters
-    name = call.action
-    if name == "navigate_to" and p.get("target_location"):
-        return f"go to the {p['target_location']}"
-    if name == "pick_and_place" and p.get("item_name"):
-        src = f" from the {p['source']}" if p.get("source") else ""
-        return f"move the {p['item_name']}{src} to the {p.get('target', 'target')}"
-    if name == "get_observation":
-        return f"check the {p['target']}" if p.get("target") else "take a look"
-    if name == "control_light" and p.get("device"):
-        level = f" to {p['brightness']}%" if p.get("brightness") not in (None, "") else ""
-        action = p.get("action", "on")
-        if action in ("brighten", "dim", "toggle"):
-            return f"{action} the {p['device']}"
-        return f"turn {action} the {p['device']}{level}"
-    args = ", ".join(f"{v}" for v in p.values() if v not in (None, "", "none"))
-    return f"{_words(name)}" + (f" ({args})" if args else "")
+def describe_item(item: ItemRecord) -> str:
+    """A short verb phrase for an item's call, as its skill phrases it ("go to the entrance")."""
+    own = getattr(item.skill, "describe", None)
+    if callable(own):
+        return str(own(dict(item.call.parameters)))
+    args = ", ".join(f"{v}" for v in item.call.parameters.values() if v not in (None, "", "none"))
+    return _words(item.call.action) + (f" ({args})" if args else "")
 
 
 def _compact(value: Any, limit: int = 240) -> str:
@@ -159,7 +143,7 @@ def _tool_sentence(item: ItemRecord) -> str:
     keyed = any(data.get(k) not in (None, "", [], {}) for k in _TEXT_KEYS)
     # The tool's own sentence beats a dump of its fields ("Berlin, Germany: 52.52000, 13.40500").
     text = _data_text(data) if keyed else (result.message or _data_text(data))
-    name = label(item.skill.name)
+    name = label(item.skill)
     if not text:
         return f"{name} returned no details."
     return f"From {name}: {text.rstrip('.')}."
@@ -169,7 +153,7 @@ def _done_sentence(item: ItemRecord) -> str:
     assert item.outcome is not None
     if item.outcome.state_update.strip():
         return item.outcome.state_update.strip().rstrip(".") + "."
-    return f"Done: {describe_call(item.call)}."
+    return f"Done: {describe_item(item)}."
 
 
 def compose_report(items: list[ItemRecord], known_objects: set[str], *, include_done: bool = True) -> str:
@@ -186,11 +170,11 @@ def compose_report(items: list[ItemRecord], known_objects: set[str], *, include_
         elif item.status == "failed":
             tries = f" after {item.attempts} attempts" if item.attempts > 1 else ""
             detail = item.error.rstrip(".") if item.error else "it failed"
-            sentences.append(f"I could not {describe_call(item.call)}{tries}: {detail}.")
+            sentences.append(f"I could not {describe_item(item)}{tries}: {detail}.")
         elif item.status == "skipped":
-            sentences.append(f"I did not {describe_call(item.call)} because {item.reason}.")
+            sentences.append(f"I did not {describe_item(item)} because {item.reason}.")
         elif item.status == "unverified":
-            sentences.append(f"I tried to {describe_call(item.call)} but got no confirmation.")
+            sentences.append(f"I tried to {describe_item(item)} but got no confirmation.")
     text = " ".join(s[0].upper() + s[1:] for s in sentences if s) or "There is nothing to report."
     return text if len(text) <= MAX_REPORT_CHARS else text[: MAX_REPORT_CHARS - 3] + "..."
 

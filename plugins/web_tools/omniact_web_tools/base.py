@@ -3,7 +3,7 @@ every expected failure into a :class:`SkillResult` with a clear code.
 
 A tool subclass sets ``name``, ``Params``, ``Result``, ``Settings``,
 ``service`` (the name of its real provider, e.g. ``searxng``) and implements
-``offline(params, env)``, ``online(params, env)`` and ``describe(result)``.
+``offline(params, env)``, ``online(params, env)`` and ``result_message(result)``.
 """
 
 from __future__ import annotations
@@ -129,7 +129,7 @@ class WebTool(Skill):
     def online(self, params: Any, env: ToolEnv) -> BaseModel:
         raise NotImplementedError
 
-    def describe(self, result: Any) -> str:
+    def result_message(self, result: Any) -> str:
         """One line for the planner and the user."""
         return "ok"
 
@@ -156,7 +156,7 @@ class WebTool(Skill):
             env = ToolEnv(self.name, provider, general, own, ctx, time.monotonic())
             result = self.providers()[provider](params, env)
             result = self.Result.model_validate(result)
-            return SkillResult(code=ResultCode.OK, message=self.describe(result),
+            return SkillResult(code=ResultCode.OK, message=self.result_message(result),
                                data={"provider": provider, **result.model_dump(mode="json")})
         except SkillFailure as exc:
             return SkillResult(code=exc.code, message=f"{self.name}: {exc.message}",

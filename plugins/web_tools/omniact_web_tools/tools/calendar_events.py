@@ -153,7 +153,7 @@ class CalendarEvents(WebTool):
         return Result(start=start.isoformat(timespec="minutes"), end=end.isoformat(timespec="minutes"),
                       events=[_event(e) for e in found[: s.max_events]])
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         if not result.events:
             return f"no events between {result.start} and {result.end}"
         listed = "; ".join(f"{e.start[11:16] or e.start} {e.summary}" if not e.all_day else f"{e.start} {e.summary}"

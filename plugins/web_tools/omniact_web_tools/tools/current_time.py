@@ -102,7 +102,7 @@ class CurrentTime(WebTool):
                       time=now.strftime("%H:%M"), weekday=now.strftime("%A"), utc_offset=_offset(now),
                       unix=int(now.timestamp()))
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         return f"it is {result.time} on {result.weekday} {result.date} ({result.timezone}, UTC{result.utc_offset})"
 
 

@@ -144,7 +144,7 @@ class DeliveryStatus(WebTool):
         events = [Event(**e) for e in p["events"]]
         return _result(p["tracking_number"], p["carrier"], p["status"], p["expected_delivery"], events, s.max_events)
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         text = f"parcel {result.tracking_number} ({result.carrier or 'carrier unknown'}): {result.status_text}"
         if result.expected_delivery and not result.delivered:
             text += f", expected {result.expected_delivery}"

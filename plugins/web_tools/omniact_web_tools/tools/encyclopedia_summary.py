@@ -92,7 +92,7 @@ class EncyclopediaSummary(WebTool):
         return Result(title=a["title"], description=a.get("description"), extract=a["extract"],
                       url=f"offline://encyclopedia/{a['title'].replace(' ', '_')}", kind="standard")
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         if result.kind == "disambiguation":
             return f"{result.title!r} is ambiguous; ask with a more specific title. {result.extract[:200]}"
         lead = f"{result.title} ({result.description})" if result.description else result.title

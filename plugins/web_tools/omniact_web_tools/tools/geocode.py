@@ -98,7 +98,7 @@ class Geocode(WebTool):
         return Result(query=params.query, places=[Place(name=p["name"], display_name=display, latitude=p["latitude"],
                                                         longitude=p["longitude"], kind=p.get("kind"))])
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         top = result.places[0]
         return f"{top.display_name}: {top.latitude:.5f}, {top.longitude:.5f}"
 

@@ -64,6 +64,7 @@ class GetChecklist(WebTool):
 
     name = "get_checklist"
     informational = True
+    source_label = "the checklist"
     Params = Params
     Result = Result
     Settings = Settings
@@ -111,7 +112,7 @@ class GetChecklist(WebTool):
             raise not_found("checklist", params.name, lists)
         return _result(key, [Item(position=i, text=t, done=False) for i, t in enumerate(lists[key]["items"], 1)])
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         if not result.items:
             return f"checklist {result.name!r} is empty"
         steps = "; ".join(f"{i.position}. {i.text}" + (" (done)" if i.done else "") for i in result.items)

@@ -111,7 +111,7 @@ class HomeState(WebTool):
         states = parse_wire(list[_State], env.data("home_states"), "offline home_states.json")
         return _check_available(_result(_pick(states, params.entity_id.strip())))
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         name = result.friendly_name or result.entity_id
         return f"{name} ({result.entity_id}) is {result.state}" + (f" {result.unit}" if result.unit else "")
 

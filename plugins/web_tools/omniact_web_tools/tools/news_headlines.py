@@ -103,7 +103,7 @@ class NewsHeadlines(WebTool):
         feed = data["feeds"][name]
         return Result(feed=name, title=feed["title"], headlines=[Headline(**h) for h in feed["items"][: s.max_items]])
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         if not result.headlines:
             return f"no headlines in {result.feed}"
         return f"{result.title}: " + "; ".join(h.title for h in result.headlines[:5])

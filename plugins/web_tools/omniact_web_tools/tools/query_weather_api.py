@@ -152,6 +152,7 @@ class QueryWeather(WebTool):
 
     name = "query_weather_api"
     informational = True
+    source_label = "the weather service"
     Params = Params
     Result = Result
     Settings = Settings
@@ -262,7 +263,7 @@ class QueryWeather(WebTool):
                       temperature_min_c=w["tmin"], current_temperature_c=current,
                       precipitation_probability=w["prob"], precipitation_mm=w["mm"], will_rain=will, answer=answer)
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         temps = ""
         if result.temperature_max_c is not None and result.temperature_min_c is not None:
             temps = f" {result.temperature_min_c:.0f} to {result.temperature_max_c:.0f} °C."

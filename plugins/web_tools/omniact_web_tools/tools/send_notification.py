@@ -127,7 +127,7 @@ class SendNotification(WebTool):
         env.ctx.logger.info("notification to %s (offline outbox): %s", topic, params.message)
         return Result(**entry)
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         where = "published on ntfy" if result.channel == "ntfy" else "queued in the offline outbox"
         return f"notification {where} (topic {result.topic}, id {result.id})"
 

@@ -169,7 +169,7 @@ class ShoppingList(WebTool):
             items = [Entry(name=e["name"], amount=e["amount"], done=False) for e in state]
         return Result(action=params.action, item=params.item, items=items)
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         listed = ", ".join(f"{e.name}" + (f" x{e.amount:g}" if e.amount != 1 else "") for e in result.items) or "empty"
         if result.action == "add":
             return f"added {result.item}; the list: {listed}"

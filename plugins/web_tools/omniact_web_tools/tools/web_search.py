@@ -83,6 +83,7 @@ class WebSearch(WebTool):
 
     name = "web_search"
     informational = True
+    source_label = "the web search"
     Params = Params
     Result = Result
     Settings = Settings
@@ -134,7 +135,7 @@ class WebSearch(WebTool):
         scored.sort(key=lambda item: (item[0], item[1]))
         return Result(query=params.query, site=site, hits=[h for _, _, h in scored[: s.max_results]], answers=[])
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         if not result.hits:
             return f"no results for {result.query!r}"
         top = result.hits[0]
