@@ -18,7 +18,11 @@ def test_quick_run_through_the_cli_writes_results(tmp_path, capsys):
     assert set(report["strategies"]) == {"raw", "sliding_window", "turn_summary", "episodic", "full"}
     for s in report["strategies"].values():
         assert KEYS <= set(s)
-    assert report["strategies"]["full"]["max_tokens"] <= 4000
+    full, raw = report["strategies"]["full"], report["strategies"]["raw"]
+    assert full["max_tokens"] <= 4000 < raw["max_tokens"]  # the budget holds where the raw history does not
+    assert full["recall"] == 1.0, "the full memory must still recall every seeded constraint"
+    assert report["strategies"]["sliding_window"]["recall"] < full["recall"]
+    assert full["compression"] < 0.5
     lines = (tmp_path / "memory_tokens_quick.csv").read_text().splitlines()
     assert lines[0] == "case,scenario,round,kind,raw,sliding_window,turn_summary,episodic,full"
     assert "full" in capsys.readouterr().out

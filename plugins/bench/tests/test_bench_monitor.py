@@ -19,6 +19,9 @@ def test_bench_smoke(tmp_path: Path) -> None:
     assert set(data) == {"monitors", "preemption_ms_median", "preemption_ms_p95", "trials"}
     assert set(data["monitors"]["fast"]) == {"tp", "fn", "fp", "tn", "f1", "latency_ms_median", "latency_ms_p95"}
     assert data["trials"] == 2
+    fast = data["monitors"]["fast"]
+    # Trial 1 succeeds, trial 2 has its object removed: the pixel tier must tell them apart.
+    assert (fast["tp"], fast["tn"], fast["fp"], fast["fn"]) == (1, 1, 0, 0) and fast["f1"] == 1.0
     assert (tmp_path / "monitor_quick_trials.csv").read_text().count("\n") == 3
 
 

@@ -1,6 +1,8 @@
 """`omniact bench tasks --quick` runs in CI: the paper's six tasks, one perturbed
-run each, every configuration, written in the documented shape. The numbers
-themselves are the benchmark's business; this checks that it runs and reports."""
+run each, every configuration, written in the documented shape, and with the
+values it is meant to show: the closed loop achieves the paper's tasks (one
+flaky run allowed: the embedded broker can drop a connection at start-up) and
+beats plan-once execution. A run in which every task fails fails this test."""
 
 from __future__ import annotations
 
@@ -23,6 +25,10 @@ def test_quick_task_benchmark_writes_results(tmp_path, capsys):
         assert set(cfg["by_level"]) == {"L1", "L2", "L3"}
         assert set(cfg["by_platform"]) == {"manipulation", "navigation"}
         assert {"e2e", "sub"} <= set(cfg["by_level"]["L3"])
+    full, blind = result["configs"]["full"], result["configs"]["open_loop"]
+    assert full["e2e"] >= 5 / 6, f"the full configuration achieved only {full['e2e']:.2f} of the paper's tasks"
+    assert result["configs"]["no_monitor"]["e2e"] >= 4 / 6
+    assert full["e2e"] > blind["e2e"] and full["sub"] > blind["sub"]
     rows = (tmp_path / "tasks_quick_runs.csv").read_text().splitlines()
     assert len(rows) == 1 + 18
     assert (tmp_path / "tasks_quick.png").stat().st_size > 10_000
