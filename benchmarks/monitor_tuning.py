@@ -45,7 +45,7 @@ KINDS = {"nominal": None, "slip": "slip_after_lift", "remove": "remove_object"}
 def record(trial: Any, out: Path) -> dict[str, Any]:
     import numpy as np
 
-    from omniact_bench.benchmarks import _monitor_sim as sim
+    from omniact_bench.benchmarks import sim_trials as sim
     from omniact_sdk.skills import SkillContext
     from omniact_sim_mujoco.expert import resolve_item
     from omniact_sim_mujoco.perturb import Perturbation
@@ -111,7 +111,7 @@ def failed(info: dict[str, Any]) -> bool:
 def replay(base: str, options: dict[str, Any], period: float = 0.1) -> list[tuple[float, Any]]:
     import numpy as np
 
-    from omniact_bench.benchmarks._monitor_sim import _frames
+    from omniact_bench.benchmarks.sim_trials import frame_set
     from omniact_sdk.monitors.base import WatchTask
     from omniact_sdk.monitors.fast import FastMonitor
 
@@ -122,7 +122,7 @@ def replay(base: str, options: dict[str, Any], period: float = 0.1) -> list[tupl
     task = WatchTask("pick_and_place", {"item_name": tr["item"], "source": tr["source"], "target": tr["target"]})
 
     def frameset(i: int) -> dict[str, Any]:
-        return _frames({c: np.asarray(frames[i][k]) for k, c in enumerate(CAMS)}, float(times[i]))
+        return frame_set({c: np.asarray(frames[i][k]) for k, c in enumerate(CAMS)}, float(times[i]))
 
     out = []
     for phase in (0.0, 0.02, 0.04, 0.06, 0.08):

@@ -52,3 +52,35 @@ def test_the_scan_sees_every_kind_of_import(source, tmp_path):
     path = tmp_path / "m.py"
     path.write_text(source)
     assert any(name.split(".")[0] in _plugin_packages() for _, name in _imports(path))
+
+
+def _own_package(test_file: Path) -> str:
+    """The package a test folder tests: the core for tests/, a plugin's for plugins/NAME/tests/."""
+    rel = test_file.relative_to(ROOT).parts
+    if rel[0] in ("plugins", "examples") and len(rel) > 2:
+        pkgs = [p.parent.name for p in (ROOT / rel[0] / rel[1]).glob("*/__init__.py")]
+        return pkgs[0] if pkgs else ""
+    return "omniact_sdk"
+
+
+def test_tests_import_nothing_private_from_another_package():
+    """A test may reach into its own package's private names, never into another's."""
+    offences = []
+    folders = [ROOT / "tests", *(ROOT / "plugins").glob("*/tests"), *(ROOT / "examples").glob("*/tests")]
+    for path in sorted(p for folder in folders for p in folder.rglob("*.py")):
+        own = _own_package(path)
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                parts = node.module.split(".")
+                if parts[0] == own or not parts[0].startswith("omniact"):
+                    continue
+                names = [a.name for a in node.names]
+                if any(p.startswith("_") for p in parts) or any(n.startswith("_") for n in names):
+                    offences.append(f"{path.relative_to(ROOT)}:{node.lineno}: from {node.module} import {', '.join(names)}")
+            elif isinstance(node, ast.Import):
+                for alias in node.names:
+                    parts = alias.name.split(".")
+                    if parts[0] != own and parts[0].startswith("omniact") and any(p.startswith("_") for p in parts):
+                        offences.append(f"{path.relative_to(ROOT)}:{node.lineno}: import {alias.name}")
+    assert not offences, "private imports across packages:\n" + "\n".join(offences)

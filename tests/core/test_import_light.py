@@ -8,7 +8,7 @@ import json
 import subprocess
 import sys
 
-from omniact_bench.benchmarks.runtime import HEAVY, _DISCOVER, _IMPORT
+from omniact_bench.benchmarks.runtime import HEAVY, DISCOVER_SCRIPT, IMPORT_SCRIPT
 
 
 def _run(code: str) -> dict:
@@ -21,11 +21,11 @@ def test_import_pulls_in_nothing_heavy():
     watched = HEAVY + ("pydantic", "pluggy")
     res = _run(f"import json, sys, omniact_sdk; print(json.dumps({{'heavy': [m for m in {watched!r} if m in sys.modules]}}))")
     assert res["heavy"] == [], "import omniact_sdk must stay lazy"
-    res = _run(_IMPORT % (HEAVY,))
+    res = _run(IMPORT_SCRIPT % (HEAVY,))
     assert res["heavy"] == [], "the skill and validation modules must not import heavy packages"
 
 
 def test_discovering_all_bundled_plugins_pulls_in_nothing_heavy():
-    res = _run(_DISCOVER % (HEAVY,))
+    res = _run(DISCOVER_SCRIPT % (HEAVY,))
     assert res["heavy"] == [], f"a plugin imports a heavy package at registration: {res['heavy']}"
     assert res["counts"]["skills"] >= 2

@@ -24,7 +24,7 @@ def _trial(**kw: Any) -> Any:
 
 def _run(trial: Any) -> dict[str, Any]:
     pytest.importorskip("omniact_sim_mujoco")
-    from omniact_bench.benchmarks._monitor_sim import run_offline_trial
+    from omniact_bench.benchmarks.sim_trials import run_offline_trial
 
     return run_offline_trial(trial, ["front", "side", "wrist"], 320, 240)
 

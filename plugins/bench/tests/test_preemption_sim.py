@@ -19,7 +19,7 @@ def sim() -> Iterator[dict[str, Any]]:
     pytest.importorskip("omniact_sim_mujoco")
     from omniact_sim_mujoco.world import SimWorld
 
-    from omniact_bench.benchmarks._monitor_sim import open_loop_pick_and_place, scene_calibration, sim_rig
+    from omniact_bench.benchmarks.sim_trials import open_loop_pick_and_place, scene_calibration, sim_rig
     from omniact_sdk.skills import SkillRegistry
     from omniact_sim_mujoco.skills import PickAndPlace
 

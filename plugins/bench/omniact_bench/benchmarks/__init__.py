@@ -1,1 +1,5 @@
-"""Benchmarks runnable as `omniact bench NAME` (one module per benchmark, each with main(argv))."""
+"""Benchmarks runnable as `omniact bench NAME` (one module per benchmark, each with main(argv));
+the other modules (cases, trials, the planner scorer) are what they use."""
+
+#: The modules that ``omniact bench NAME`` runs.
+BENCHMARKS = ("memory", "monitor", "planner", "runtime", "tasks")

@@ -99,7 +99,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     args = p.parse_args(argv)
     os.environ.setdefault("MUJOCO_GL", "egl")
     try:
-        from . import _monitor_sim as sim
+        from . import sim_trials as sim
     except ImportError as exc:  # pragma: no cover - message for users without the plugin
         print(f"the monitor benchmark needs the MuJoCo plugin: pip install -e plugins/sim_mujoco ({exc})")
         return 2

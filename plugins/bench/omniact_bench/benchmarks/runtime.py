@@ -25,7 +25,7 @@ from typing import Optional, Sequence
 HEAVY = ("torch", "lerobot", "mujoco", "cv2", "ur_rtde", "rtde_control", "rtde_receive", "paho", "numpy",
          "amqtt", "sentence_transformers", "pocketsphinx", "llama_cpp")
 
-_DISCOVER = r"""
+DISCOVER_SCRIPT = r"""
 import json, sys, time
 t0 = time.perf_counter()
 from omniact_sdk.plugins import PluginHost
@@ -41,7 +41,7 @@ print(json.dumps({"seconds": elapsed, "counts": counts, "heavy": heavy,
                   "plugins": len(records), "failed": [r.name for r in records if r.status == "failed"]}))
 """
 
-_IMPORT = r"""
+IMPORT_SCRIPT = r"""
 import json, sys, time
 t0 = time.perf_counter()
 import omniact_sdk
@@ -66,12 +66,12 @@ def measure(runs: int) -> dict:
     last: dict = {}
     for _ in range(runs):
         base.append(_wall([py, "-c", "pass"])[0])
-        _, out = _wall([py, "-c", _IMPORT % (HEAVY,)])
+        _, out = _wall([py, "-c", IMPORT_SCRIPT % (HEAVY,)])
         got = json.loads(out)
         imp.append(got["import"])
         imp_skills.append(got["with_skills"])
         heavy_import |= set(got["heavy"])
-        _, out = _wall([py, "-c", _DISCOVER % (HEAVY,)])
+        _, out = _wall([py, "-c", DISCOVER_SCRIPT % (HEAVY,)])
         last = json.loads(out.strip().splitlines()[-1])
         disc.append(last["seconds"])
     return {

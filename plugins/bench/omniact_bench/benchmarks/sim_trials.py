@@ -20,7 +20,8 @@ from omniact_sim_mujoco.calibration import WRIST_GRIPPER_REGION, project, scene_
 if TYPE_CHECKING:
     from omniact_sim_mujoco.world import SimWorld
 
-__all__ = ["WRIST_GRIPPER_REGION", "project", "scene_calibration", "sim_rig"]
+__all__ = ["WRIST_GRIPPER_REGION", "condition_world", "frame_set", "open_loop_pick_and_place", "project",
+           "run_live_trial", "run_offline_trial", "scene_calibration", "sim_rig"]
 
 def sim_rig(world: "SimWorld", cameras: Sequence[str] = ("front", "side", "wrist"), width: int = 320,
             height: int = 240) -> dict[str, Any]:
@@ -37,7 +38,7 @@ def sim_rig(world: "SimWorld", cameras: Sequence[str] = ("front", "side", "wrist
     return devices
 
 
-def _frames(images: dict[str, Any], sim_time: float) -> dict[str, Any]:
+def frame_set(images: dict[str, Any], sim_time: float) -> dict[str, Any]:
     import time as _time
 
     from omniact_sdk.hal.camera import Frame
@@ -73,9 +74,9 @@ def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: in
         perts = [Perturbation(**trial.perturbation)] if trial.perturbation else []
         ep = run_pick_episode(world, trial.item, trial.source, trial.target, perturbations=perts, cameras=cameras,
                               size=(width, height))
-        during = [_frames(f.images, f.sim_time) for f in ep.frames if f.label in ("lift", "carry", "place")]
-        return {"calibration": cal, "before": _frames(ep.frames[0].images, ep.frames[0].sim_time), "during": during,
-                "after": _frames(ep.final.images, ep.final.sim_time), "result": ep.result,
+        during = [frame_set(f.images, f.sim_time) for f in ep.frames if f.label in ("lift", "carry", "place")]
+        return {"calibration": cal, "before": frame_set(ep.frames[0].images, ep.frames[0].sim_time), "during": during,
+                "after": frame_set(ep.final.images, ep.final.sim_time), "result": ep.result,
                 "label": ep.oracle.location(obj) == trial.target, "object": obj,
                 "final_location": ep.oracle.location(obj)}
     finally:

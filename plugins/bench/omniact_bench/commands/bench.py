@@ -5,16 +5,14 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import pkgutil
 
 HELP = "run a benchmark (omniact bench NAME --help for its options)"
 
 
 def available() -> list[str]:
-    from .. import benchmarks as bench
+    from ..benchmarks import BENCHMARKS
 
-    return sorted(m.name for m in pkgutil.iter_modules(bench.__path__)
-                  if not m.name.startswith("_") and not m.name.endswith("_cases"))
+    return sorted(BENCHMARKS)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
