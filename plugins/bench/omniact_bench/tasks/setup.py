@@ -7,7 +7,6 @@ scoring a suite needs neither MuJoCo nor paho.
 
 from __future__ import annotations
 
-import random
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, Optional, Sequence, Union
 
