@@ -5,17 +5,17 @@ where the base is)."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING, Any, ClassVar, Optional
 
 from omniact_sdk.hal import NavStatus, Pose2D
 
 from .controllers import Controller
 from .mjcf_home import BASE_RADIUS, OBSTACLE_PARK
 from .navigation import OccupancyGrid
+from .world import SimWorld
 
 if TYPE_CHECKING:
     from .scene import HomeScene
-    from .world import SimWorld
 
 
 def _wrap(a: float) -> float:
@@ -258,3 +258,58 @@ def base_truth(world: "SimWorld") -> "object":
     place = near.name if math.hypot(near.x - p.x, near.y - p.y) <= 0.35 else None
     return BaseTruth(x=round(p.x, 4), y=round(p.y, 4), theta=round(p.theta, 4), room=room_of(scene, p.x, p.y),
                      place=place, status=rig.status.value)
+
+
+class HomeWorld(SimWorld):
+    """The multi-room home: the wheeled base, its camera, furniture and doorways."""
+
+    kind: ClassVar[str] = "home"
+    scene: "HomeScene"
+
+    def _model_xml(self) -> str:
+        from .mjcf_home import home_xml
+
+        return home_xml(self.scene)
+
+    def _attach_rig(self) -> None:
+        attach_home(self)
+
+    def where(self, name: str) -> str:
+        return support_of(self, name)
+
+    def base_truth(self) -> Any:
+        return base_truth(self)
+
+    def parking_spot(self, index: int) -> tuple[float, float, float]:
+        return (-4.0 + 0.4 * index, -4.0, 0.5)
+
+    def perturb_block_corridor(self, target: str, magnitude: Optional[float]) -> tuple[str, str]:
+        """An obstacle appears in a doorway: the named one, or the one on the base's remaining route."""
+        corridors = self.scene.corridors
+        name = target if target in corridors else self._corridor_on_route()
+        if not name or name not in corridors:
+            raise LookupError(f"unknown corridor {name!r}; corridors: {', '.join(corridors)}")
+        place_obstacle(self, corridors[name])
+        return name, f"obstacle placed in {name} at {corridors[name]}"
+
+    def _corridor_on_route(self) -> str:
+        """The doorway nearest the base's remaining route (the first one if idle)."""
+        corridors = self.scene.corridors
+        rig = self.base
+        route = [(rig.pose2d().x, rig.pose2d().y)] + list(rig.waypoints) if rig is not None else []
+        if len(route) < 2:
+            return next(iter(corridors), "")
+
+        def gap(c: tuple[float, float]) -> float:
+            return min(_seg_dist(c, a, b) for a, b in zip(route, route[1:]))
+
+        return min(corridors, key=lambda n: gap(corridors[n]))
+
+
+def _seg_dist(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    ax, ay = a
+    bx, by = b
+    dx, dy = bx - ax, by - ay
+    n = dx * dx + dy * dy
+    t = 0.0 if n == 0 else max(0.0, min(1.0, ((p[0] - ax) * dx + (p[1] - ay) * dy) / n))
+    return math.hypot(p[0] - ax - t * dx, p[1] - ay - t * dy)

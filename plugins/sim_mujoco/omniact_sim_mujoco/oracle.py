@@ -58,26 +58,15 @@ class OracleState(BaseModel):
 
 
 def read_oracle(world: "SimWorld") -> OracleState:
-    gripper = None
-    base = None
-    held = None
-    if world.kind == "tabletop":
-        from .tabletop import container_of
-
-        held = world.gripper.held_object()
-        gripper = GripperTruth(width=round(world.gripper.ctl.width, 5), holding=held)
-        where = {n: container_of(world, n) for n in world.object_names()}
-    else:
-        from .home import base_truth, support_of
-
-        where = {n: support_of(world, n) for n in world.object_names()}
-        base = base_truth(world)
+    """The true state, from what the scene's world says about itself."""
+    gripper = world.gripper_truth()
+    held = gripper.holding if gripper is not None else None
+    where = {n: world.where(n) for n in world.object_names()}
     objects: dict[str, ObjectTruth] = {}
     for spec in world.scene.objects:
         pos, _ = world.object_pose(spec.name)
         is_held = held == spec.name and world.gripper.lifted(spec.name)
         objects[spec.name] = ObjectTruth(kind=spec.kind, position=tuple(round(float(v), 4) for v in pos),
                                          location="held" if is_held else where[spec.name], held=is_held)
-    return OracleState(scene=world.kind, sim_time=round(world.time, 4), objects=objects, gripper=gripper, base=base,
-                       perturbations=list(world.perturbations.events))
-
+    return OracleState(scene=world.kind, sim_time=round(world.time, 4), objects=objects, gripper=gripper,
+                       base=world.base_truth(), perturbations=list(world.perturbations.events))

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import random
 import time
-from typing import TYPE_CHECKING, Literal, Optional
+from typing import TYPE_CHECKING, Any, Callable, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -148,11 +148,22 @@ class PerturbationInjector:
         p.done = True
         spec = p.spec
         target = spec.target or p.item
-        detail = getattr(self, f"_do_{spec.kind}")(target, spec.magnitude)
+        detail = self._handler(spec.kind)(target, spec.magnitude)
         if isinstance(detail, tuple):
             target, detail = detail
         self.events.append(PerturbationEvent(kind=spec.kind, target=target, trigger=trigger, sim_time=t,
                                              wall_time=time.monotonic(), detail=detail))
+
+    def _handler(self, kind: str) -> Callable[[str, Optional[float]], Any]:
+        """The scene's own handler (``world.perturb_<kind>``), else the shared one here."""
+        handler = getattr(self.world, f"perturb_{kind}", None) or getattr(self, f"_do_{kind}", None)
+        if handler is None:
+            from .world import SimWorld
+
+            scenes = [w.kind for w in SimWorld.__subclasses__() if hasattr(w, f"perturb_{kind}")]
+            raise LookupError(f"{kind} needs the {' or '.join(scenes) or 'another'} scene "
+                              f"(this is the {self.world.kind} scene)")
+        return handler
 
     def _need_object(self, target: str) -> str:
         if target not in self.world.object_names():
@@ -163,13 +174,8 @@ class PerturbationInjector:
     def _park(self, name: str) -> str:
         import numpy as np
 
-        from .mjcf_tabletop import PARKING
-
         self._removed += 1
-        base = PARKING if self.world.kind == "tabletop" else (-4.0, -4.0)
-        floor = -self.world.scene.table_height if self.world.kind == "tabletop" else 0.0  # type: ignore[union-attr]
-        spot = np.array([base[0] + 0.4 * self._removed, base[1], floor + 0.5])
-        self.world.set_object_pose(name, spot)
+        self.world.set_object_pose(name, np.array(self.world.parking_spot(self._removed)))
         return f"{name} taken out of the scene"
 
     def _do_remove_object(self, target: str, magnitude: Optional[float]) -> str:
@@ -185,7 +191,7 @@ class PerturbationInjector:
         dist = 0.07 if magnitude is None else float(magnitude)
         pos, rot = self.world.object_pose(name)
         yaw = math.atan2(rot[1, 0], rot[0, 0])
-        region = self._region_of(name, pos)
+        region = self.world.displace_region(name, pos)
         start = self.rng.uniform(0, 2 * math.pi)
         for k in range(16):
             a = start + k * math.pi / 8
@@ -195,64 +201,6 @@ class PerturbationInjector:
                 return f"{name} pushed {dist:.3f} m toward {math.degrees(a) % 360:.0f} deg"
         self.world.set_object_pose(name, pos + np.array([dist, 0.0, 0.005]), yaw=yaw)
         return f"{name} pushed {dist:.3f} m along +x"
-
-    def _region_of(self, name: str, pos: "object"):  # type: ignore[no-untyped-def]
-        if self.world.kind != "tabletop":
-            return None
-        from .tabletop import container_of
-
-        where = container_of(self.world, name)
-        scene = self.world.scene
-        geom = next(o for o in scene.objects if o.name == name).geometry
-        r = max(geom.size[0], geom.size[1] if geom.shape == "box" else geom.size[0]) + 0.01
-        for c in scene.containers:  # type: ignore[union-attr]
-            if c.name == where and c.kind != "area":
-                return lambda x, y, c=c: abs(x - c.x) <= c.half_x - r and abs(y - c.y) <= c.half_y - r
-        # On the table: stay on it and out of the containers.
-        others = [c for c in scene.containers if c.kind != "area"]  # type: ignore[union-attr]
-        return lambda x, y: (0.2 < x < 0.75 and abs(y) < 0.6 and
-                             not any(c.contains_xy(x, y, margin=r + 0.01) for c in others))
-
-    def _do_slip_after_lift(self, target: str, magnitude: Optional[float]) -> tuple[str, str]:
-        m = self.world.model
-        g = self.world.gripper
-        if g is None:
-            raise LookupError("slip_after_lift needs the tabletop scene (a gripper)")
-        force = 0.8 if magnitude is None else float(magnitude)
-        g.ctl.set_force(force)
-        g.ctl.force_override = force
-        for pad in g.pads:
-            m.geom_friction[pad, 0] = 0.1
-        held = g.held_object() or target
-        if held:
-            for gid in range(m.ngeom):
-                if self.world.object_of_body(int(m.geom_bodyid[gid])) == held:
-                    m.geom_friction[gid, 0] = 0.1
-        return held or "gripper", f"grip force dropped to {force} N and pad friction to 0.1"
-
-    def _do_block_corridor(self, target: str, magnitude: Optional[float]) -> tuple[str, str]:
-        if self.world.kind != "home":
-            raise LookupError("block_corridor needs the home scene")
-        from .home import place_obstacle
-
-        corridors = self.world.scene.corridors  # type: ignore[union-attr]
-        name = target if target in corridors else self._corridor_on_route(corridors)
-        if not name or name not in corridors:
-            raise LookupError(f"unknown corridor {name!r}; corridors: {', '.join(corridors)}")
-        place_obstacle(self.world, corridors[name])
-        return name, f"obstacle placed in {name} at {corridors[name]}"
-
-    def _corridor_on_route(self, corridors: dict[str, tuple[float, float]]) -> str:
-        """The doorway nearest the base's remaining route (the first one if idle)."""
-        rig = self.world.base
-        route = [(rig.pose2d().x, rig.pose2d().y)] + list(rig.waypoints) if rig is not None else []
-        if len(route) < 2:
-            return next(iter(corridors), "")
-
-        def gap(c: tuple[float, float]) -> float:
-            return min(_seg_dist(c, a, b) for a, b in zip(route, route[1:]))
-
-        return min(corridors, key=lambda n: gap(corridors[n]))
 
     def _do_camera_noise(self, target: str, magnitude: Optional[float]) -> tuple[str, str]:
         import numpy as np
@@ -272,12 +220,3 @@ class PerturbationInjector:
         m.vis.headlight.diffuse[:] = m.vis.headlight.diffuse * scale
         m.vis.headlight.ambient[:] = m.vis.headlight.ambient * scale
         return target or "all lights", f"light intensity scaled by {scale:g}"
-
-
-def _seg_dist(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-    ax, ay = a
-    bx, by = b
-    dx, dy = bx - ax, by - ay
-    n = dx * dx + dy * dy
-    t = 0.0 if n == 0 else max(0.0, min(1.0, ((p[0] - ax) * dx + (p[1] - ay) * dy) / n))
-    return math.hypot(p[0] - ax - t * dx, p[1] - ay - t * dy)

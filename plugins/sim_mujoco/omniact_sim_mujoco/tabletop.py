@@ -1,22 +1,24 @@
-"""The tabletop rig: arm and gripper controllers plus the geometric queries
-(which container an object is in, what the fingers hold) that the oracle and
-the scripted expert use."""
+"""The tabletop scene's world (:class:`TabletopWorld`): its rig (arm and
+gripper controllers), its truth (which container an object is in, what the
+fingers hold) and its perturbations (a slip after the lift, a push that keeps
+the object in its container)."""
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Callable, ClassVar, Optional, Sequence
 
 from .controllers import ArmController, GripperController, joint_trajectory
 from .kinematics import ArmKinematics, IKError, rotation_error
 from .mjcf_tabletop import PARKING as PARKING_XY
 from .mjcf_ur5e import FINGER_STROKE, HOME_JOINTS, JOINT_LIMITS, JOINTS
+from .world import SimWorld
 
 if TYPE_CHECKING:
     import numpy as np
 
+    from .oracle import GripperTruth
     from .scene import ContainerSpec, TabletopScene
-    from .world import SimWorld
 
 
 class ArmRig:
@@ -160,4 +162,57 @@ def rest_height(world: "SimWorld", container: "ContainerSpec") -> float:
     return container.floor if container.kind != "area" else 0.0
 
 
-__all__ = ["ArmRig", "GripperRig", "IKError", "attach_tabletop", "container_of", "rest_height"]
+class TabletopWorld(SimWorld):
+    """The UR5e desk: arm, gripper, tray, basket and the objects on the table."""
+
+    kind: ClassVar[str] = "tabletop"
+    scene: "TabletopScene"
+
+    def _model_xml(self) -> str:
+        from .mjcf_tabletop import tabletop_xml
+
+        return tabletop_xml(self.scene)
+
+    def _attach_rig(self) -> None:
+        attach_tabletop(self)
+
+    def where(self, name: str) -> str:
+        return container_of(self, name)
+
+    def gripper_truth(self) -> "GripperTruth":
+        from .oracle import GripperTruth
+
+        return GripperTruth(width=round(self.gripper.ctl.width, 5), holding=self.gripper.held_object())
+
+    def parking_spot(self, index: int) -> tuple[float, float, float]:
+        return (PARKING_XY[0] + 0.4 * index, PARKING_XY[1], -self.scene.table_height + 0.5)
+
+    def displace_region(self, name: str, pos: Any) -> Optional[Callable[[float, float], bool]]:
+        """Inside the object's container, or on the table and out of every container."""
+        where = container_of(self, name)
+        geom = next(o for o in self.scene.objects if o.name == name).geometry
+        r = max(geom.size[0], geom.size[1] if geom.shape == "box" else geom.size[0]) + 0.01
+        for c in self.scene.containers:
+            if c.name == where and c.kind != "area":
+                return lambda x, y, c=c: abs(x - c.x) <= c.half_x - r and abs(y - c.y) <= c.half_y - r
+        others = [c for c in self.scene.containers if c.kind != "area"]
+        return lambda x, y: (0.2 < x < 0.75 and abs(y) < 0.6 and
+                             not any(c.contains_xy(x, y, margin=r + 0.01) for c in others))
+
+    def perturb_slip_after_lift(self, target: str, magnitude: Optional[float]) -> tuple[str, str]:
+        """The grasp loosens: grip force and pad friction drop, physics lets the object slide out."""
+        m, g = self.model, self.gripper
+        force = 0.8 if magnitude is None else float(magnitude)
+        g.ctl.set_force(force)
+        g.ctl.force_override = force
+        for pad in g.pads:
+            m.geom_friction[pad, 0] = 0.1
+        held = g.held_object() or target
+        if held:
+            for gid in range(m.ngeom):
+                if self.object_of_body(int(m.geom_bodyid[gid])) == held:
+                    m.geom_friction[gid, 0] = 0.1
+        return held or "gripper", f"grip force dropped to {force} N and pad friction to 0.1"
+
+
+__all__ = ["ArmRig", "GripperRig", "IKError", "TabletopWorld", "attach_tabletop", "container_of", "rest_height"]

@@ -16,7 +16,7 @@ import contextlib
 import math
 import threading
 import time
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Literal, Optional, Union
+from typing import TYPE_CHECKING, Any, Callable, ClassVar, Iterator, Literal, Optional, Union
 
 from .render import RenderThread, ensure_gl_backend
 from .scene import HomeScene, TabletopScene
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from omniact_sdk.skills import CancelToken
 
     from .controllers import Controller
-    from .oracle import OracleState
+    from .oracle import GripperTruth, OracleState
     from .perturb import PerturbationInjector
 
 __all__ = ["RunOutcome", "SimWorld"]
@@ -36,7 +36,19 @@ RunOutcome = Literal["done", "cancelled", "timeout"]
 
 
 class SimWorld:
-    """A simulated scene. Build with :meth:`tabletop` or :meth:`home`."""
+    """A simulated scene: what every scene shares (model, stepping, rendering,
+    object poses). Each scene is a subclass owning its rig, its truth reader and
+    its own perturbations (:class:`~omniact_sim_mujoco.tabletop.TabletopWorld`,
+    :class:`~omniact_sim_mujoco.home.HomeWorld`); ``SimWorld(scene)`` builds the
+    one for the scene it is given. Build with :meth:`tabletop` or :meth:`home`."""
+
+    #: ``"tabletop"`` or ``"home"``.
+    kind: ClassVar[str] = ""
+
+    def __new__(cls, scene: Union[TabletopScene, HomeScene], **kwargs: Any) -> "SimWorld":
+        if cls is SimWorld:  # the scene decides which world it is
+            cls = _world_class(scene)
+        return super().__new__(cls)
 
     def __init__(self, scene: Union[TabletopScene, HomeScene], *, realtime_factor: Optional[float] = None,
                  seed: int = 0, control_dt: float = 0.01) -> None:
@@ -44,15 +56,7 @@ class SimWorld:
         import mujoco
 
         self.scene = scene
-        self.kind: str = "tabletop" if isinstance(scene, TabletopScene) else "home"
-        if self.kind == "tabletop":
-            from .mjcf_tabletop import tabletop_xml
-
-            xml = tabletop_xml(scene)  # type: ignore[arg-type]
-        else:
-            from .mjcf_home import home_xml
-
-            xml = home_xml(scene)  # type: ignore[arg-type]
+        xml = self._model_xml()
         self.xml = xml
         self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
@@ -84,29 +88,51 @@ class SimWorld:
         self.arm: Any = None
         self.gripper: Any = None
         self.base: Any = None
-        if self.kind == "tabletop":
-            from .tabletop import attach_tabletop
-
-            attach_tabletop(self)
-        else:
-            from .home import attach_home
-
-            attach_home(self)
+        self._attach_rig()
         mujoco.mj_forward(self.model, self.data)
         self.settle(0.3)
+
+    # -- what each scene provides -------------------------------------------
+    def _model_xml(self) -> str:
+        """The MJCF of ``self.scene``."""
+        raise NotImplementedError
+
+    def _attach_rig(self) -> None:
+        """Controllers and robot handles (``arm``/``gripper`` or ``base``)."""
+        raise NotImplementedError
+
+    def where(self, name: str) -> str:
+        """Where an object is, in the scene's words (a container, a piece of furniture, ``floor``)."""
+        raise NotImplementedError
+
+    def gripper_truth(self) -> Optional["GripperTruth"]:
+        return None
+
+    def base_truth(self) -> Any:
+        return None
+
+    def parking_spot(self, index: int) -> tuple[float, float, float]:
+        """Where the ``index``-th object taken out of the scene goes (out of every camera's view)."""
+        raise NotImplementedError
+
+    def displace_region(self, name: str, pos: Any) -> Optional[Callable[[float, float], bool]]:
+        """Where a pushed-aside object may land (None: anywhere)."""
+        return None
 
     # -- construction -----------------------------------------------------
     @classmethod
     def tabletop(cls, seed: Optional[int] = 0, **kwargs: Any) -> "SimWorld":
         from .scene import tabletop_scene
+        from .tabletop import TabletopWorld
 
-        return cls(tabletop_scene(seed), seed=seed or 0, **kwargs)
+        return TabletopWorld(tabletop_scene(seed), seed=seed or 0, **kwargs)
 
     @classmethod
     def home(cls, seed: Optional[int] = 0, **kwargs: Any) -> "SimWorld":
+        from .home import HomeWorld
         from .scene import home_scene
 
-        return cls(home_scene(seed), seed=seed or 0, **kwargs)
+        return HomeWorld(home_scene(seed), seed=seed or 0, **kwargs)
 
     # -- time -------------------------------------------------------------
     @property
@@ -324,3 +350,13 @@ class SimWorld:
 
     def __repr__(self) -> str:
         return f"<SimWorld {self.kind} seed={self.seed} t={self.time:.2f}s>"
+
+
+def _world_class(scene: Union[TabletopScene, HomeScene]) -> type[SimWorld]:
+    if isinstance(scene, TabletopScene):
+        from .tabletop import TabletopWorld
+
+        return TabletopWorld
+    from .home import HomeWorld
+
+    return HomeWorld
