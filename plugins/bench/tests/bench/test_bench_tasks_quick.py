@@ -26,8 +26,9 @@ def test_quick_task_benchmark_writes_results(tmp_path, capsys):
         assert set(cfg["by_platform"]) == {"manipulation", "navigation"}
         assert {"e2e", "sub"} <= set(cfg["by_level"]["L3"])
     full, blind = result["configs"]["full"], result["configs"]["open_loop"]
-    assert full["e2e"] >= 5 / 6, f"the full configuration achieved only {full['e2e']:.2f} of the paper's tasks"
-    assert result["configs"]["no_monitor"]["e2e"] >= 4 / 6
+    # e2e is rounded to 4 places: 5 of 6 is 0.8333
+    assert full["e2e"] >= 0.8, f"the full configuration achieved only {full['e2e']:.2f} of the paper's tasks"
+    assert result["configs"]["no_monitor"]["e2e"] >= 0.65
     assert full["e2e"] > blind["e2e"] and full["sub"] > blind["sub"]
     rows = (tmp_path / "tasks_quick_runs.csv").read_text().splitlines()
     assert len(rows) == 1 + 18
