@@ -1,6 +1,6 @@
 """Importing the SDK and discovering every installed plugin must not import any
 heavy package: an appliance without torch, MuJoCo or OpenCV still starts, and
-one with them starts fast. (Timings are in benchmarks/runtime.py, not here.)"""
+one with them starts fast. (Timings are in `omniact bench runtime`, not here.)"""
 
 from __future__ import annotations
 
