@@ -7,7 +7,7 @@ import time
 from typing import TYPE_CHECKING, TextIO
 
 if TYPE_CHECKING:
-    from ..agent import AgentEvent
+    from .agent import AgentEvent
 
 _COLOURS = {"OK": "32", "PREEMPTED": "33", "CANCELLED": "33"}
 

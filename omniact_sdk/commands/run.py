@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from ..config import load_deployment
     from ..errors import ConfigError
     from ..session import Session
-    from ._live import LivePrinter
+    from ..live import LivePrinter
 
     if not args.request and not args.speech:
         raise ConfigError("give a REQUEST or --speech WAV")

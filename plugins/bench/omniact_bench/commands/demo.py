@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     from omniact_sdk.report import write_report
     from ..tasks.loader import load_suite
     from ..tasks.runner import TaskRunner
-    from omniact_sdk.commands._live import LivePrinter
+    from omniact_sdk.live import LivePrinter
 
     suite = load_suite()
     runs = [(t, i) for t, i in DEMO_RUNS if not args.only or t in args.only]
