@@ -1,6 +1,7 @@
 """The deployment file: which plugins, devices, planner, monitor and memory a
 deployment uses, and their settings. TOML, validated with pydantic; every error
 names the offending key (``devices.arm.config.limits.max_tcp_speed: ...``).
+Pure data: the plugin host and the devices are built by :mod:`omniact_sdk.runtime`.
 
 Example::
 
@@ -26,7 +27,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping, Optional, TypeVar, Union
+from typing import Any, Mapping, Optional, TypeVar, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -37,13 +38,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-if TYPE_CHECKING:
-    from .hal.device import Device
-    from .plugins import PluginHost
-
 M = TypeVar("M", bound=BaseModel)
 
-__all__ = ["Deployment", "DeviceEntry", "load_deployment", "parse_deployment", "section"]
+__all__ = ["Deployment", "DeviceEntry", "load_deployment", "named_deployment", "parse_deployment", "section"]
 
 
 class _Closed(BaseModel):
@@ -87,40 +84,6 @@ class Deployment(_Closed):
     memory: MemorySection = Field(default_factory=MemorySection)
     source: Optional[str] = Field(default=None, exclude=True)
 
-    def plugin_host(self, **overrides: Any) -> "PluginHost":
-        """A plugin host honouring the ``[plugins]`` section."""
-        from .plugins import PluginHost
-
-        p = self.plugins
-        kwargs: dict[str, Any] = dict(blocked=p.block, only=p.only, strict=p.strict or None, autoload=p.autoload)
-        kwargs.update(overrides)
-        return PluginHost(**kwargs)
-
-    def build_devices(self, host: "PluginHost") -> dict[str, "Device"]:
-        """Instantiate (not connect) every enabled device with its validated config."""
-        drivers = host.drivers()
-        devices: dict[str, "Device"] = {}
-        for name, entry in self.devices.items():
-            if not entry.enabled:
-                continue
-            key = f"devices.{name}"
-            if entry.driver not in drivers:
-                known = ", ".join(sorted(drivers)) or "none (is the plugin installed and not blocked?)"
-                raise ConfigError(f"{key}.driver: unknown driver {entry.driver!r}; known: {known}")
-            from .plugins import resolve
-
-            try:
-                cls = resolve(drivers[entry.driver])
-            except (ImportError, AttributeError) as exc:
-                raise ConfigError(f"{key}.driver: {entry.driver!r} cannot be loaded: {exc}") from exc
-            config_model = getattr(cls, "Config", None)
-            try:
-                config = config_model.model_validate(entry.config) if config_model is not None else entry.config
-            except ValidationError as exc:
-                raise ConfigError(_format(f"{key}.config", exc)) from None
-            devices[name] = cls(config, name=name)
-        return devices
-
 
 def _format(prefix: str, exc: ValidationError) -> str:
     lines = []
@@ -157,18 +120,16 @@ def parse_deployment(data: Union[str, Mapping[str, Any]], *, source: Optional[st
     return dep
 
 
-EMBEDDED_DEFAULT = Path(__file__).with_name("deployments") / "embedded.toml"
-
-
 def load_deployment(path: Union[str, Path, None] = None) -> Deployment:
     """Read a deployment file; ``None`` gives a bare deployment (core skills only)
-    and ``"embedded"`` the embedded default (simulated robots and home, embedded
-    broker, offline tools, offline planner)."""
+    and a bare name such as ``"embedded"`` the deployment a plugin registered
+    under that name (``omniact_register_deployments``; ``embedded``, the
+    simulated robots and home, comes with ``omniact-bench``)."""
     if path is None:
         return Deployment()
-    if str(path) == "embedded":
-        path = EMBEDDED_DEFAULT
     p = Path(path).expanduser()
+    if isinstance(path, str) and not p.exists() and _is_name(path):
+        p = named_deployment(path)
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -176,3 +137,20 @@ def load_deployment(path: Union[str, Path, None] = None) -> Deployment:
     except OSError as exc:
         raise ConfigError(f"cannot read deployment file {p}: {exc}") from None
     return parse_deployment(text, source=str(p))
+
+
+def _is_name(text: str) -> bool:
+    return bool(text) and "/" not in text and "\\" not in text and not text.endswith(".toml")
+
+
+def named_deployment(name: str) -> Path:
+    """The file of a deployment registered under ``name`` by an installed plugin."""
+    from .plugins import PluginHost
+
+    known = PluginHost().deployments()
+    if name not in known:
+        hint = ("; the embedded default ships with omniact-bench (pip install -e plugins/bench)"
+                if name == "embedded" else "")
+        raise ConfigError(f"no deployment file {name!r} and no installed plugin registers a deployment of "
+                          f"that name (known: {', '.join(sorted(known)) or 'none'}){hint}")
+    return known[name]

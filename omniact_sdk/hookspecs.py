@@ -10,8 +10,10 @@ Implement a hook with the public marker::
     def omniact_register_skills(register):
         register(PickAndPlace())
 
-All hooks are called by keyword and take a single ``register`` callback, so one
-plugin may contribute any number of items. ``register`` raises
+Hooks are called by keyword. The ``omniact_register_*`` hooks take a single
+``register`` callback, so one plugin may contribute any number of items; the
+``firstresult`` hooks (one provider answers, e.g. the monitor calibration)
+return a value, and the first non-None one wins. ``register`` raises
 :class:`omniact_sdk.errors.DuplicateNameError` when a name is already taken; a
 plugin whose hook raises is reported and none of its items from that hook are
 kept (in strict mode the error propagates).
@@ -19,15 +21,19 @@ kept (in strict mode the error propagates).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
 import pluggy
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from .hal.device import Device
     from .physical.strategies import SkillStrategy
     from .runtime import Runtime
+    from .simulation import Simulator
     from .skills import Skill
+    from .world import WorldNames
 
 _hookspec = pluggy.HookspecMarker("omniact")
 
@@ -40,6 +46,13 @@ RegisterDriver = Callable[[str, "type[Device] | str"], None]
 RegisterFactory = Callable[[str, Callable[..., Any]], None]
 #: ``register(strategy)``: a :class:`~omniact_sdk.physical.strategies.SkillStrategy` instance.
 RegisterStrategy = Callable[["SkillStrategy"], None]
+#: ``register(name, command)``: ``command`` is a module (or an object, or a dotted
+#: module path) with ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``.
+RegisterCommand = Callable[[str, Any], None]
+#: ``register(name, simulator)``: a :class:`~omniact_sdk.simulation.Simulator`.
+RegisterSimulator = Callable[[str, "Simulator"], None]
+#: ``register(name, path)``: a deployment file that ``--config NAME`` selects.
+RegisterDeployment = Callable[[str, "Path | str"], None]
 
 
 # -- action space ------------------------------------------------------------
@@ -110,6 +123,18 @@ def omniact_register_drivers(register: RegisterDriver) -> None:
     """
 
 
+@_hookspec
+def omniact_register_simulators(register: RegisterSimulator) -> None:
+    """Contribute a simulator that task suites and benchmarks can run on.
+
+    :param register: call ``register(name, simulator)``; ``simulator``
+        implements :class:`omniact_sdk.simulation.Simulator` (fresh seeded
+        worlds per platform, its perturbation kinds, the ground-truth oracle).
+
+    Since 0.2.
+    """
+
+
 # -- execution ---------------------------------------------------------------
 
 
@@ -121,6 +146,20 @@ def omniact_register_monitors(register: RegisterFactory) -> None:
         returns an object implementing :class:`omniact_sdk.monitors.Monitor`.
 
     Since 0.1.
+    """
+
+
+@_hookspec(firstresult=True)
+def omniact_monitor_calibration(runtime: Runtime) -> Optional[Mapping[str, Any]]:
+    """The scene calibration of a started deployment's cameras (regions per
+    camera, object colours; the shape of
+    :class:`omniact_sdk.monitors.calibration.SceneCalibration`), for any monitor
+    whose factory takes a ``calibration`` keyword. The first non-None result
+    wins; a deployment's own ``[monitor] options.calibration`` overrides it.
+
+    :param runtime: the started :class:`~omniact_sdk.runtime.Runtime` (its devices are active).
+
+    Since 0.2.
     """
 
 
@@ -165,6 +204,34 @@ def omniact_register_model_clients(register: RegisterFactory) -> None:
     """
 
 
+# -- command line and named deployments --------------------------------------
+
+
+@_hookspec
+def omniact_register_commands(register: RegisterCommand) -> None:
+    """Contribute subcommands to the ``omniact`` command line.
+
+    :param register: call ``register(name, command)``; ``command`` is a module,
+        an object, or a dotted path to a module, defining ``HELP`` (one line),
+        ``add_arguments(parser)`` (an :class:`argparse.ArgumentParser`) and
+        ``run(args) -> int``. A name the core already uses is an error; keep the
+        module's top-level imports light, it is imported whenever the parser is built.
+
+    Since 0.2.
+    """
+
+
+@_hookspec
+def omniact_register_deployments(register: RegisterDeployment) -> None:
+    """Contribute named deployment files, selected with ``--config NAME``.
+
+    :param register: call ``register(name, path)``; ``path`` is a TOML
+        deployment file (usually shipped as package data).
+
+    Since 0.2.
+    """
+
+
 # -- deployment lifecycle ----------------------------------------------------
 
 
@@ -173,13 +240,30 @@ def omniact_runtime_started(runtime: Runtime) -> None:
     """Called once when a deployment has started: its devices are active and
     ``runtime.settings`` / ``runtime.resources`` are in place, before the first
     request. Start what your settings ask for (simulated devices, an embedded
-    broker), add the names you know to ``runtime.world`` (``devices``,
-    ``places``, ``objects``, ``containers``) and register clean-up with
-    ``runtime.on_close(callback)``. An exception aborts the start.
+    broker) and register clean-up with ``runtime.on_close(callback)``; names
+    for planners go through :func:`omniact_world_names`. An exception aborts
+    the start.
 
     :param runtime: the :class:`~omniact_sdk.runtime.Runtime` being started.
 
     Since 0.1.
+    """
+
+
+@_hookspec
+def omniact_world_names(runtime: Runtime) -> Optional[WorldNames]:
+    """The names this plugin knows in a started deployment (its scenes' objects
+    and places, the devices it discovered), for planner grounding. Every
+    plugin's answer is combined in registration order without verbatim
+    duplicates; ``[settings.world]`` replaces a key at the end. Called whenever
+    a planner needs the names (each request), so it may reflect what was
+    discovered since the start.
+
+    :param runtime: the started :class:`~omniact_sdk.runtime.Runtime`.
+    :returns: a :class:`~omniact_sdk.world.WorldNames` (or a ``{key: [names]}``
+        mapping), or None when it knows none.
+
+    Since 0.2.
     """
 
 

@@ -13,7 +13,8 @@ was started is stopped even when a later step fails.
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING, Any, Callable, Optional
+import inspect
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
 from .config import Deployment
 from .errors import ConfigError, OmniActError
@@ -23,23 +24,63 @@ if TYPE_CHECKING:
     from .hal.device import Device
     from .plugins import PluginHost
     from .skills import SkillRegistry
+    from .world import WorldNames
 
 log = logging.getLogger("omniact.runtime")
 
-__all__ = ["Runtime", "StartupError"]
+__all__ = ["Runtime", "StartupError", "build_devices", "plugin_host"]
 
 
 class StartupError(OmniActError):
     """A deployment could not start; the message names the device or plugin."""
 
 
+def plugin_host(deployment: Deployment, **overrides: Any) -> "PluginHost":
+    """A plugin host honouring the deployment's ``[plugins]`` section (keywords override it)."""
+    from .plugins import PluginHost
+
+    p = deployment.plugins
+    kwargs: dict[str, Any] = dict(blocked=p.block, only=p.only, strict=p.strict or None, autoload=p.autoload)
+    kwargs.update(overrides)
+    return PluginHost(**kwargs)
+
+
+def build_devices(deployment: Deployment, host: "PluginHost") -> dict[str, "Device"]:
+    """Instantiate (not connect) every enabled device with its driver's validated config."""
+    from pydantic import ValidationError
+
+    from .config import _format
+    from .plugins import resolve
+
+    drivers = host.drivers()
+    devices: dict[str, "Device"] = {}
+    for name, entry in deployment.devices.items():
+        if not entry.enabled:
+            continue
+        key = f"devices.{name}"
+        if entry.driver not in drivers:
+            known = ", ".join(sorted(drivers)) or "none (is the plugin installed and not blocked?)"
+            raise ConfigError(f"{key}.driver: unknown driver {entry.driver!r}; known: {known}")
+        try:
+            cls = resolve(drivers[entry.driver])
+        except (ImportError, AttributeError) as exc:
+            raise ConfigError(f"{key}.driver: {entry.driver!r} cannot be loaded: {exc}") from exc
+        config_model = getattr(cls, "Config", None)
+        try:
+            config = config_model.model_validate(entry.config) if config_model is not None else entry.config
+        except ValidationError as exc:
+            raise ConfigError(_format(f"{key}.config", exc)) from None
+        devices[name] = cls(config, name=name)
+    return devices
+
+
 class Runtime:
     def __init__(self, deployment: Optional[Deployment] = None, *, host: Optional["PluginHost"] = None) -> None:
         self.deployment = deployment or Deployment()
-        self.host = host or self.deployment.plugin_host()
+        self.host = host or plugin_host(self.deployment)
         self.settings: dict[str, dict[str, Any]] = self.deployment.settings
         self.resources: dict[str, Any] = {}
-        self.world: dict[str, list[str]] = {}
+        self._added_names = _empty_world()
         self.devices: dict[str, "Device"] = {}
         self.registry: "SkillRegistry" = self.host.skills()
         self._closers: list[Callable[[], Any]] = []
@@ -51,7 +92,7 @@ class Runtime:
             return self
         self._started = True
         try:
-            self.devices = self.deployment.build_devices(self.host)
+            self.devices = build_devices(self.deployment, self.host)
             for name, dev in self.devices.items():
                 try:
                     dev.configure()
@@ -110,33 +151,32 @@ class Runtime:
             ctx.cancel = cancel
         return ctx
 
-    def merge_world(self, names: dict[str, list[str]]) -> None:
-        """Add names (``"canonical|alias"`` entries) without duplicating what plugins
-        already contributed: an entry sharing a name with an existing one lends it
-        its aliases; an unknown one is appended."""
-        for key, entries in names.items():
-            bucket = self.world.setdefault(key, [])
-            for entry in entries:
-                new = [n.strip() for n in entry.split("|") if n.strip()]
-                hits = [i for i, old in enumerate(bucket)
-                        if {n.lower() for n in old.split("|")} & {n.lower() for n in new}]
-                if not hits:
-                    bucket.append("|".join(new))
-                    continue
-                for i in hits:
-                    have = bucket[i].split("|")
-                    lowered = {h.lower() for h in have}
-                    bucket[i] = "|".join(have + [n for n in new if n.lower() not in lowered])
+    def add_world_names(self, names: "WorldNames | Mapping[str, list[str]]") -> None:
+        """Names the caller knows on top of what plugins contribute (a task suite's
+        aliases): an entry sharing a name with a contributed one lends it its aliases."""
+        from .world import WorldNames
 
-    def world_names(self) -> dict[str, list[str]]:
-        """Names for planner grounding: plugin contributions, then ``[settings.world]``
-        (which replaces a key entirely)."""
-        names = {k: list(v) for k, v in self.world.items()}
-        for key, value in (self.settings.get("world") or {}).items():
+        self._added_names.lend_aliases(names if isinstance(names, WorldNames) else WorldNames.from_mapping(names))
+
+    def world(self) -> "WorldNames":
+        """Names for planner grounding: what plugins contribute (``omniact_world_names``,
+        combined without verbatim duplicates), the names added with
+        :meth:`add_world_names`, then ``[settings.world]``, which replaces a key entirely."""
+        from .world import WorldNames
+
+        names = WorldNames()
+        for part in reversed(self.host.pm.hook.omniact_world_names(runtime=self)):  # registration order
+            names.extend(part if isinstance(part, WorldNames) else WorldNames.from_mapping(part))
+        names.lend_aliases(self._added_names)
+        table = self.settings.get("world") or {}
+        for key, value in table.items():
             if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
                 raise ConfigError(f"settings.world.{key}: expected a list of names")
-            names[key] = list(value)
-        return names
+        return names.replace(table)
+
+    def world_names(self) -> dict[str, list[str]]:
+        """:meth:`world` as the ``{key: [entries]}`` dict planners take."""
+        return self.world().as_dict()
 
     # -- components named by the deployment file ------------------------------
     def _component(self, kind: str, table: dict[str, Any], name: str, options: dict[str, Any]) -> Any:
@@ -149,9 +189,23 @@ class Runtime:
         section = self.deployment.planner
         return self._component("planner", self.host.planners(), name or section.name, {**section.options, **options})
 
+    def monitor_calibration(self) -> Optional[Mapping[str, Any]]:
+        """The calibration a plugin provides for this deployment's cameras
+        (``omniact_monitor_calibration``, first answer wins), or None."""
+        return self.host.pm.hook.omniact_monitor_calibration(runtime=self)
+
     def make_monitor(self, name: Optional[str] = None, **options: Any) -> Any:
+        """The deployment's monitor. A monitor whose factory takes a ``calibration``
+        keyword gets the one a plugin provides, unless the options give their own."""
         section = self.deployment.monitor
-        return self._component("monitor", self.host.monitors(), name or section.name, {**section.options, **options})
+        name = name or section.name
+        table = self.host.monitors()
+        opts = {**section.options, **options}
+        if name in table and "calibration" not in opts and _takes(table[name], "calibration"):
+            calibration = self.monitor_calibration()
+            if calibration is not None:
+                opts["calibration"] = calibration
+        return self._component("monitor", table, name, opts)
 
     def make_memory(self, **overrides: Any) -> Any:
         """Open the deployment's memory (``[memory]``) and share it as
@@ -168,3 +222,19 @@ class Runtime:
             raise ConfigError(f"memory: {exc}") from None
         self.resources["memory"] = memory
         return memory
+
+
+def _empty_world() -> "WorldNames":
+    from .world import WorldNames
+
+    return WorldNames()
+
+
+def _takes(factory: Callable[..., Any], keyword: str) -> bool:
+    """Whether ``factory`` names ``keyword`` as a parameter (``**options`` alone does not count)."""
+    try:
+        params = inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        return False
+    p = params.get(keyword)
+    return p is not None and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)

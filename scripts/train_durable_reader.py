@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     exemplars = load_exemplars()
     dev = [(it["text"], it["label"]) for it in json.loads(DEV.read_text("utf-8"))["items"]]
     if args.cv:
-        from omniact_sdk.bench.memory_extraction import cross_validate
+        from omniact_bench.benchmarks.memory_extraction import cross_validate
 
         print(json.dumps(cross_validate(dev, l2=args.l2, steps=args.steps, threshold=args.threshold), indent=1))
         return 0

@@ -23,10 +23,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..availability import device_types, missing_devices
     from ..config import load_deployment
+    from ..runtime import plugin_host
     from ..skills import SkillRegistry
 
     deployment = load_deployment(args.config)
-    host = deployment.plugin_host()
+    host = plugin_host(deployment)
     registry = host.skills()
     left_out: dict[str, list[str]] = {}
     if deployment.devices:

@@ -38,25 +38,26 @@ class _Strategies:
 
 class _Names:
     @hookimpl
-    def omniact_runtime_started(self, runtime: Any) -> None:
-        """Tell planners the names this deployment's simulated scenes know."""
+    def omniact_world_names(self, runtime: Any) -> Any:
+        """The names this deployment's simulated scenes know."""
+        from omniact_sdk.world import WorldNames
+
         from .names import scene_names
 
+        names = WorldNames()
         seen: set[int] = set()
         for device in runtime.devices.values():
             world = getattr(device, "_world", None)
             if world is None or id(world) in seen:
                 continue
             seen.add(id(world))
-            for key, names in scene_names(world.scene).items():
-                bucket = runtime.world.setdefault(key, [])
-                bucket.extend(n for n in names if n not in bucket)
-        self._publish_calibration(runtime)
+            names.extend(scene_names(world.scene))
+        return names if names.keys() else None
 
-    @staticmethod
-    def _publish_calibration(runtime: Any) -> None:
-        """The static calibration of every tabletop camera device, for the pixel
-        monitor: ``runtime.resources["monitor_calibration"]`` (a dict)."""
+    @hookimpl
+    def omniact_monitor_calibration(self, runtime: Any) -> Any:
+        """The static calibration of every simulated camera device, for any monitor
+        that takes one (a dict; None without simulated cameras)."""
         from .drivers import SimCamera
 
         by_world: dict[int, tuple[Any, dict[str, str]]] = {}
@@ -71,7 +72,7 @@ class _Names:
             else:
                 merged["cameras"][name] = {"role": "fixed", "regions": {}}
         if not by_world and not merged["cameras"]:
-            return
+            return None
         from .calibration import scene_calibration
 
         for world, cams in by_world.values():
@@ -81,7 +82,7 @@ class _Names:
             dumped = cal.model_dump(mode="json")
             merged["cameras"].update(dumped["cameras"])
             merged["objects"].update(dumped["objects"])
-        runtime.resources["monitor_calibration"] = merged
+        return merged
 
 
 class _DriversAndNames(_Drivers, _Names):

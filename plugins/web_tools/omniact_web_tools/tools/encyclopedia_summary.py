@@ -10,11 +10,11 @@ from urllib.parse import quote
 from pydantic import Field
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
-from ..errors import ToolError
 from ..offline import best_match, not_found
 from ..settings import ToolSettings, UrlStr
 
@@ -78,7 +78,7 @@ class EncyclopediaSummary(WebTool):
                               headers={"Accept": "application/json"})
         page = parse_wire(_Summary, resp.json(), "Wikipedia")
         if page.type not in ("standard", "disambiguation"):
-            raise ToolError(ResultCode.NOT_FOUND, f"no article called {params.title!r} ({page.type})", reason="not_found")
+            raise SkillFailure(ResultCode.NOT_FOUND, f"no article called {params.title!r} ({page.type})", reason="not_found")
         url = (page.content_urls.desktop or {}).get("page") if page.content_urls else None
         return Result(title=page.title, description=page.description, extract=page.extract,
                       url=url if isinstance(url, str) else None, kind=page.type)
@@ -92,7 +92,7 @@ class EncyclopediaSummary(WebTool):
         return Result(title=a["title"], description=a.get("description"), extract=a["extract"],
                       url=f"offline://encyclopedia/{a['title'].replace(' ', '_')}", kind="standard")
 
-    def describe(self, result: Result) -> str:
+    def result_message(self, result: Result) -> str:
         if result.kind == "disambiguation":
             return f"{result.title!r} is ambiguous; ask with a more specific title. {result.extract[:200]}"
         lead = f"{result.title} ({result.description})" if result.description else result.title

@@ -1,1 +1,0 @@
-"""Benchmarks runnable as `omniact bench NAME` (one module per benchmark, each with main(argv))."""

@@ -1,0 +1,161 @@
+"""Adapter between the MuJoCo plugin and the monitor benchmark / tests.
+
+- :func:`scene_calibration`: the static calibration of a tabletop world: the
+  container footprints projected through each fixed camera's model (pose and
+  field of view, as a camera calibration would give them), the wrist camera's
+  gripper region, and each object class's nominal colour from the scene's
+  catalogue. No live state is read: containers and cameras do not move.
+- :func:`sim_rig`: a world with arm, gripper and cameras as HAL devices.
+
+Imports the plugin lazily; nothing here runs at import time.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Sequence
+
+# The calibration lives with the simulator, which knows the camera models.
+from omniact_sim_mujoco.calibration import WRIST_GRIPPER_REGION, project, scene_calibration
+
+if TYPE_CHECKING:
+    from omniact_sim_mujoco.world import SimWorld
+
+__all__ = ["WRIST_GRIPPER_REGION", "condition_world", "frame_set", "open_loop_pick_and_place", "project",
+           "run_live_trial", "run_offline_trial", "scene_calibration", "sim_rig"]
+
+def sim_rig(world: "SimWorld", cameras: Sequence[str] = ("front", "side", "wrist"), width: int = 320,
+            height: int = 240) -> dict[str, Any]:
+    """Active HAL devices on ``world``: ``arm``, ``gripper`` and one camera per name."""
+    from omniact_sim_mujoco.drivers import SimArm, SimCamera, SimCameraConfig, SimGripper
+
+    devices: dict[str, Any] = {"arm": SimArm(world=world, name="arm"), "gripper": SimGripper(world=world, name="gripper")}
+    for cam in cameras:
+        cfg = SimCameraConfig(camera=cam, width=width, height=height)
+        devices[cam] = SimCamera(cfg, world=world, name=cam)
+    for d in devices.values():
+        d.configure()
+        d.activate()
+    return devices
+
+
+def frame_set(images: dict[str, Any], sim_time: float) -> dict[str, Any]:
+    import time as _time
+
+    from omniact_sdk.hal.camera import Frame
+
+    now = _time.monotonic()
+    return {c: Frame(image=im, timestamp=now, camera=c, sim_time=sim_time) for c, im in images.items()}
+
+
+def condition_world(world: "SimWorld", lighting: float, camera_noise: float) -> None:
+    """Apply a trial's lighting scale and camera noise from the start on."""
+    from omniact_sim_mujoco.perturb import Perturbation
+
+    if abs(lighting - 1.0) > 1e-6:
+        world.perturbations.schedule(Perturbation(kind="lighting_change", magnitude=lighting))
+    if camera_noise > 0:
+        world.perturbations.schedule(Perturbation(kind="camera_noise", magnitude=camera_noise))
+
+
+def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: int) -> dict[str, Any]:
+    """One trial as a captured episode: before / during / after frame sets, the
+    skill's result, and the oracle's label (object ends in the target)."""
+    from omniact_sim_mujoco.episodes import run_pick_episode
+    from omniact_sim_mujoco.expert import resolve_item
+    from omniact_sim_mujoco.perturb import Perturbation
+    from omniact_sim_mujoco.world import SimWorld
+
+    world = SimWorld.tabletop(trial.seed)
+    try:
+        cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
+                                width, height)
+        obj = resolve_item(world, trial.item, trial.source) or trial.item
+        condition_world(world, trial.lighting, trial.camera_noise)
+        perts = [Perturbation(**trial.perturbation)] if trial.perturbation else []
+        ep = run_pick_episode(world, trial.item, trial.source, trial.target, perturbations=perts, cameras=cameras,
+                              size=(width, height))
+        during = [frame_set(f.images, f.sim_time) for f in ep.frames if f.label in ("lift", "carry", "place")]
+        return {"calibration": cal, "before": frame_set(ep.frames[0].images, ep.frames[0].sim_time), "during": during,
+                "after": frame_set(ep.final.images, ep.final.sim_time), "result": ep.result,
+                "label": ep.oracle.location(obj) == trial.target, "object": obj,
+                "final_location": ep.oracle.location(obj)}
+    finally:
+        world.close()
+
+
+def open_loop_pick_and_place() -> Any:
+    """``pick_and_place`` as an open-loop policy: the scripted expert with its
+    own grasp-loss check turned off, so it carries on after losing the object
+    (the VLA behaviour the paper's monitor exists for). Preemption can then
+    only come from the visual monitor."""
+    from omniact_sdk.actions import ResultCode, SkillResult
+    from omniact_sim_mujoco.drivers import SimArm, SimGripper
+    from omniact_sim_mujoco.expert import PickAndPlaceRun, resolve_item
+    from omniact_sim_mujoco.skills import PickAndPlace
+    from omniact_sim_mujoco.tabletop import container_of
+
+    class _OpenLoopRun(PickAndPlaceRun):
+        def _lost(self) -> bool:
+            return False
+
+    class OpenLoopPickAndPlace(PickAndPlace):
+        """pick_and_place without grasp sensing (open loop)."""
+
+        def execute(self, params: Any, ctx: Any) -> Any:
+            arms, grippers = ctx.devices_of(SimArm), ctx.devices_of(SimGripper)
+            if not arms or not grippers:
+                return SkillResult.failure(ResultCode.UNAVAILABLE, "needs a sim arm and gripper")
+            arm, gripper = next(iter(arms.values())), next(iter(grippers.values()))
+            if not (arm.is_active and gripper.is_active):
+                return SkillResult.failure(ResultCode.UNAVAILABLE, "arm and gripper must be active")
+            world = arm.world
+            source = params.source
+            if not source.strip():
+                obj = resolve_item(world, params.item_name)
+                source = container_of(world, obj) if obj else "table"
+            return _OpenLoopRun(world, arm, gripper, params.item_name, source, params.target, cancel=ctx.cancel,
+                                progress=ctx.progress, skill=self.name).run()
+
+    return OpenLoopPickAndPlace()
+
+
+def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, rate_hz: float,
+                   monitor_factory: Any) -> dict[str, Any]:
+    """One trial run live through the executor in real time (sim time follows
+    wall time, so the monitor's wall-clock rate means what it says), with the
+    open-loop skill. Returns the outcome and the preemption latency: the
+    perturbation's onset (sim time) to the devices halted (sim time)."""
+    from omniact_sim_mujoco.perturb import Perturbation
+    from omniact_sim_mujoco.world import SimWorld
+
+    from omniact_sdk.engine import Executor, ExecutorSettings
+    from omniact_sdk.skills import SkillRegistry
+
+    world = SimWorld.tabletop(trial.seed, realtime_factor=1.0)
+    devices = sim_rig(world, cameras, width, height)
+    try:
+        cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
+                                width, height)
+        condition_world(world, trial.lighting, trial.camera_noise)
+        if trial.perturbation:
+            world.perturbations.schedule(Perturbation(**trial.perturbation))
+        reg = SkillRegistry()
+        reg.register(open_loop_pick_and_place())
+        step = reg.validate_step({"next_step": {"action": "pick_and_place", "parameters": {
+            "item_name": trial.item, "source": trial.source, "target": trial.target}}})
+        with Executor(devices, monitor=monitor_factory(cal), clock=lambda: world.time,
+                      config=ExecutorSettings(monitor_rate_hz=rate_hz, verify=False)) as ex:
+            out = ex.execute(step).outcomes[0]
+        pre = out.result.data.get("preemption") or {}
+        kinds = {"remove_object", "slip_after_lift", "displace_before_grasp"}
+        onset = next((e.sim_time for e in world.oracle().perturbations if e.kind in kinds), None)
+        halted = pre.get("halted_clock")
+        latency = (halted - onset) * 1000 if (halted is not None and onset is not None and halted >= onset) else None
+        return {"code": out.result.code.value, "preempted": out.result.code.value == "PREEMPTED",
+                "anomaly": (pre.get("anomaly") or {}).get("kind"), "onset_sim": onset, "halted_sim": halted,
+                "preemption_ms": latency, "checks": (out.result.data.get("monitor") or {}).get("checks"),
+                "check_ms_median": (out.result.data.get("monitor") or {}).get("check_ms_median")}
+    finally:
+        for d in devices.values():
+            d.shutdown()
+        world.close()
