@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("omniact.memory")
 
-__all__ = ["DurableReader", "Reading", "LABELS", "split_clauses", "form_features", "load_encoder", "is_model"]
+__all__ = ["DurableReader", "Reading", "LABELS", "split_clauses", "form_features", "retracts", "load_encoder", "is_model"]
 
 LABELS = ("constraint", "preference", "instruction", "fact", "revocation", "none")
 DURABLE = frozenset(LABELS[:4])
@@ -102,7 +102,7 @@ _FEATURES: dict[str, re.Pattern[str]] = {
                              r"cancel|remind|tell|show|get|take|pick|clean|lock|unlock|water|feed|read|run|pop|"
                              r"sort|look|fetch|hand|give|pass|buy|empty|fill|heat|cool|raise|lower|mute|pause|"
                              r"wake|go|let|shut|leave)\b", re.I),
-    "revoke": re.compile(r"\b(forget|never ?mind|scratch|scrap|ignore|disregard|undo|drop|strike|lift the ban|"
+    "revoke": re.compile(r"\b(forget|never ?mind|scratch|scrap|ignore|disregard|undo|drop(?!-)|strike|lift the ban|"
                          r"no need to|(?:don't|do not|doesn't) (?:have|need) to|no longer|any ?more|after all|again|"
                          r"agian|go back to|back to (?:normal|the)|is over|was a phase|changed my mind|take back|"
                          r"not anymore|turns out)\b", re.I),
@@ -124,6 +124,11 @@ _EXPLICIT_REVOCATION = re.compile(
     r"(?:forget|never ?mind|scratch|scrap|ignore|disregard|undo|strike|lift|i take back|you can (?:forget|ignore))\b"
     r".{0,60}?\b(?:rule|bit|thing|limit|ban|note|instruction|request|what i (?:said|told you|asked)|about|earlier)\b",
     re.I)
+
+
+def retracts(text: str) -> bool:
+    """The sentence has a word that retracts something ("forget", "no longer", "again")."""
+    return bool(_FEATURES["revoke"].search(text))
 
 
 def form_features(text: str) -> list[float]:

@@ -22,8 +22,8 @@ from .boundaries import BoundaryDetector, OpenSegment
 from .compressor import Compressor, ReflectionDraft, StructuredCompressor
 from .context import MemoryContext
 from .events import Failure, Preference, UserRequest, fmt_time, parse_event
-from .durable import DurableReader, Reading
-from .meaning import CHANGED, REVOKES, VectorIndex, best_matches, has_change_word, has_replacement, relation, \
+from .durable import DurableReader, Reading, retracts
+from .meaning import CHANGED, REVOKES, REVOKES_UNCUED, SAME, VectorIndex, best_matches, has_change_word, has_replacement, relation, \
     revocation_subject
 from .records import Category, EventRecord, ReflectionKind, ReflectionRecord, SummaryRecord
 from .retrieval import LexicalIndex, terms
@@ -103,6 +103,8 @@ class HierarchicalMemory:
         self._reflection_records: dict[int, ReflectionRecord] = {}
         self._keys: dict[tuple[str, str, str], int] = {}
         self._said: list[tuple[str, Any]] = []
+        self._restated: set[int] = set()  # replaced by another wording of the same rule: nothing to redact
+        self._last_user_event: Optional[int] = None
         self._retired: list[str] = [r.content for r in self.store.reflections(active_only=False)
                                     if not r.active and r.kind is ReflectionKind.PREFERENCE]
         self._all_events: Optional[list[EventRecord]] = None
@@ -190,8 +192,8 @@ class HierarchicalMemory:
     def _drop_reflection_item(self, rid: int) -> None:
         self._reflections.pop(rid, None)
         record = self._reflection_records.pop(rid, None)
-        if record is not None:
-            self._retired.append(record.content)
+        if record is not None and record.kind is ReflectionKind.PREFERENCE and rid not in self._restated:
+            self._retired.append(record.content)  # old episodes quoting it get redacted
 
     @staticmethod
     def _key(kind: ReflectionKind, category: Optional[Category], content: str) -> tuple[str, str, str]:
@@ -229,6 +231,8 @@ class HierarchicalMemory:
                 self._drop_reflection_item(rid)
             for r in new:
                 self._add_reflection_item(r)
+            if isinstance(event, UserRequest):
+                self._last_user_event = rec.id
             self._open.add(rec, event)
             self._recent.append(rec)
             if self._all_events is not None:
@@ -306,10 +310,15 @@ class HierarchicalMemory:
                 if self._key(old.kind, old.category, old.content) == self._key(draft.kind, draft.category,
                                                                                  draft.content):
                     continue  # identical: refreshed below
-                how = relation(draft.content, old.content, sim, same_speaker=old.scope == draft.scope)
+                family = _is_constraint(old.category) == _is_constraint(draft.category)
+                how = relation(draft.content, old.content, sim, same_speaker=old.scope == draft.scope,
+                               same_family=family)
                 if (how == "adds" and draft.source != "said" and old.source == "said" and sim >= CHANGED
-                        and (old.source_event or 0) >= self._segment_start()):
+                        and old.source_event is not None and old.source_event == self._last_user_event):
                     how = "replaces"  # a curated wording (store_memory, an LLM) of what was just said
+                    self._restated.add(rid)
+                elif how == "replaces" and sim >= SAME:
+                    self._restated.add(rid)
                 if how == "replaces":
                     replaced.append(rid)
                 elif how == "conflicts":
@@ -332,9 +341,6 @@ class HierarchicalMemory:
             self._vectors.put(f"reflection:{r.id}" if r.id else "", vector)
         new.append(r)
 
-    def _segment_start(self) -> int:
-        return self._open.records[0].id if self._open.records else (self._recent[-1].id if self._recent else 0)
-
     def _revoke(self, reading: Reading, event: UserRequest, source_event: int, new: list[ReflectionRecord],
                 retired: list[int]) -> None:
         """Retire the rule a revocation is about; keep what it says holds now."""
@@ -346,12 +352,20 @@ class HierarchicalMemory:
         whole = dict((rid, s) for s, rid in best_matches(reading.vector, rules))
         scored = sorted(((max(s, whole.get(rid, 0.0)), rid) for s, rid in best_matches(subject, rules)),
                         reverse=True)
-        if not scored or scored[0][0] < REVOKES:
+        # Without a word that retracts anything the reading is less sure: the rule
+        # it would retire must be closer ("reorder the usual biscuits" retires nothing).
+        bar = REVOKES if retracts(reading.text) else REVOKES_UNCUED
+        if not scored or scored[0][0] < bar:
             log.info("memory: %r revokes nothing stored", reading.text)
-            self._said.append((reading.text, reading.vector))  # a later change may still replace it
+            # Nothing to revoke: the sentence may state a rule of its own ("for deliveries,
+            # I prefer contactless drop-off"); keep it as one, and a later change may replace it.
+            self._said.append((reading.text, reading.vector))
+            draft = ReflectionDraft(ReflectionKind.PREFERENCE, reading.text, Category.DECISION_RULE,
+                                    event.speaker, "said", {"label": "revocation"})
+            self._upsert(draft, event.timestamp, source_event, None, reading.vector, new, retired)
             return
         top = scored[0][0]
-        chosen = [rid for s, rid in scored if s >= max(REVOKES, top - 0.05)]
+        chosen = [rid for s, rid in scored if s >= max(bar, top - 0.05)]
         targets = [rid for rid in chosen if rid > 0]
         for rid in chosen:
             if rid < 0:  # a sentence that was never a rule: keep it retired, for old episodes
@@ -575,6 +589,10 @@ class HierarchicalMemory:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _is_constraint(category: Optional[Category]) -> bool:
+    return category is not None and category.is_constraint
 
 
 _PIECE = re.compile(r"( — |; | / | \| |\"|: )")

@@ -48,21 +48,28 @@ def polarity(text: str) -> int:
 # Similarities of all-MiniLM-L6-v2 (cosine), set on the dev split.
 SAME = 0.86      # a restatement: the newer wording replaces the older
 CHANGED = 0.45   # with a change word ("switched", "now", "no longer"): a replacement
-OPPOSED = 0.62   # opposite polarity on the same subject: later replaces, or a conflict
+OPPOSED = 0.75   # opposite polarity on the same subject: later replaces, or a conflict
 REVOKES = 0.30   # a revocation retires the closest rule above this
+REVOKES_UNCUED = 0.50  # ... or above this when no word in it retracts anything
 
 
-def relation(new_text: str, old_text: str, similarity: float, *, same_speaker: bool = True) -> str:
+def relation(new_text: str, old_text: str, similarity: float, *, same_speaker: bool = True,
+             same_family: bool = True) -> str:
     """``"replaces"``, ``"conflicts"`` or ``"adds"``: how a new durable sentence
-    stands to an older active one of the given similarity."""
+    stands to an older active one of the given similarity.
+
+    ``same_family``: both are constraints (health, safety, prohibitions), or both
+    are not. Only a constraint replaces a constraint: a later craving ("I'd love
+    something flavored now") does not lift "no sugar, I'm diabetic"; set against
+    it, they are shown as a conflict to ask about."""
     opposed = polarity(new_text) != polarity(old_text)
     if similarity >= OPPOSED and opposed and not _CHANGE.search(new_text):
-        return "replaces" if same_speaker else "conflicts"
+        return "replaces" if same_speaker and same_family else "conflicts"
     if similarity >= SAME:
-        return "replaces"
+        return "replaces" if same_family else "adds"
     if _ADDS.search(new_text):
         return "adds"
-    if (_CHANGE.search(new_text) or opposed) and similarity >= CHANGED:
+    if _CHANGE.search(new_text) and similarity >= CHANGED and same_family:
         return "replaces"
     return "adds"
 
