@@ -103,17 +103,20 @@ class HierarchicalMemory:
         self._reflection_records: dict[int, ReflectionRecord] = {}
         self._keys: dict[tuple[str, str, str], int] = {}
         self._said: list[tuple[str, Any]] = []
-        self._restated: set[int] = set()  # replaced by another wording of the same rule: nothing to redact
         self._last_user_event: Optional[int] = None
-        self._retired: list[str] = [r.content for r in self.store.reflections(active_only=False)
-                                    if not r.active and r.kind is ReflectionKind.PREFERENCE]
         self._all_events: Optional[list[EventRecord]] = None
         last_end = 0
         for s in self.store.summaries():
             self._add_summary_item(s)
             last_end = max(last_end, s.end_event)
-        for r in self.store.reflections(active_only=True):
-            self._add_reflection_item(r)
+        stored = self.store.reflections(active_only=False)
+        # Rules replaced by another wording of themselves: nothing to redact.
+        self._restated: set[int] = {i for r in stored for i in r.data.get("restates", ())}
+        self._retired: list[str] = [r.content for r in stored if not r.active
+                                    and r.kind is ReflectionKind.PREFERENCE and r.id not in self._restated]
+        for r in stored:
+            if r.active:
+                self._add_reflection_item(r)
         self._open = OpenSegment()
         for rec in self.store.events(after_id=last_end):
             self._open.add(self._recount(rec), parse_event(rec.payload))
@@ -133,13 +136,12 @@ class HierarchicalMemory:
         """The durable-statement reader (built on first use: loading the model takes a second)."""
         if self._reader is None and self._use_meaning:
             self._reader = DurableReader()
+        if self._reader is not None and self._vectors.encoder is None and self._reader.encoder is not None:
+            # First use: index what the store already held (in the background).
             self._vectors.encoder = self._reader.encoder
-            self._vectors.enabled = self._reader.encoder is not None
+            self._vectors.enabled = True
             for it in [*self._summaries, *self._reflections.values()]:
                 self._vectors.submit(it.ref, self._index_text(it))
-        elif self._reader is not None and self._vectors.encoder is None:
-            self._vectors.encoder = self._reader.encoder
-            self._vectors.enabled = self._reader.encoder is not None
         return self._reader
 
     def embed(self, text: str) -> Any:
@@ -302,6 +304,7 @@ class HierarchicalMemory:
         """Store a durable rule; it replaces the older rules it restates or changes,
         and is marked as conflicting with an opposed rule of another speaker."""
         replaced: list[int] = []
+        restated: list[int] = []
         conflicts: list[int] = []
         if self._vectors.enabled and draft.kind is ReflectionKind.PREFERENCE:
             vec = vector if vector is not None else self._vectors.embed(draft.content)
@@ -316,9 +319,9 @@ class HierarchicalMemory:
                 if (how == "adds" and draft.source != "said" and old.source == "said" and sim >= CHANGED
                         and old.source_event is not None and old.source_event == self._last_user_event):
                     how = "replaces"  # a curated wording (store_memory, an LLM) of what was just said
-                    self._restated.add(rid)
+                    restated.append(rid)
                 elif how == "replaces" and sim >= SAME:
-                    self._restated.add(rid)
+                    restated.append(rid)
                 if how == "replaces":
                     replaced.append(rid)
                 elif how == "conflicts":
@@ -331,6 +334,9 @@ class HierarchicalMemory:
             vector = vec
         if conflicts:
             draft.data["conflicts_with"] = conflicts
+        if restated:
+            draft.data["restates"] = restated
+            self._restated.update(restated)
         r = self._new_reflection(draft, ts, source_event, expires_at, replaced[0] if replaced else None)
         if r is None:
             return
@@ -338,7 +344,7 @@ class HierarchicalMemory:
             self.store.update_reflection(rid, active=False)
         retired.extend(replaced)
         if vector is not None:
-            self._vectors.put(f"reflection:{r.id}" if r.id else "", vector)
+            self._vectors.put(f"reflection:{r.id}", vector)
         new.append(r)
 
     def _revoke(self, reading: Reading, event: UserRequest, source_event: int, new: list[ReflectionRecord],

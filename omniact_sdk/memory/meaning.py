@@ -105,7 +105,7 @@ class VectorIndex:
         self.encoder = encoder
         self.max_chars = max_chars
         self._vectors: dict[str, Any] = {}
-        self._queue: "queue.Queue[Optional[tuple[str, str]]]" = queue.Queue()
+        self._queue: "queue.Queue[tuple[str, str]]" = queue.Queue()
         self._thread: Optional[threading.Thread] = None
         self._lock = threading.Lock()
         self.enabled = encoder is not None
@@ -145,10 +145,9 @@ class VectorIndex:
                 except queue.Empty:
                     break
             try:
-                items = [b for b in batch if b is not None]
-                if items and self.encoder is not None:
-                    vecs = self.encoder.encode([t for _, t in items])
-                    for (ref, _), v in zip(items, vecs):
+                if self.encoder is not None:
+                    vecs = self.encoder.encode([t for _, t in batch])
+                    for (ref, _), v in zip(batch, vecs):
                         self._vectors[ref] = v
             except Exception:  # an index is a ranking aid: never take memory down
                 log.warning("memory: embedding stored items failed; ranking by words", exc_info=True)

@@ -114,13 +114,20 @@ def test_one_lesson_per_failure(reader: DurableReader) -> None:
     assert len(lessons) == 1 and "by the handle" in lessons[0].content
 
 
+def _episodes(mem: HierarchicalMemory) -> None:
+    """One episode per note; the one about the cat is the oldest, and shares no word
+    with the request, so only meaning brings it into a small budget."""
+    notes = ["Kitty napped on the study armchair all afternoon."] + [
+        f"{t} Entry {i}." for i in range(8) for t in ("The invoice scanner jammed on paper tray two.",
+                                                       "Delivery van parked outside the loading bay at noon.")]
+    for i, text in enumerate(notes):
+        mem.record(Note(text=text, source="log", topic=f"t{i}", timestamp=T0 + 60 * i))
+        mem.close_segment("test")
+
+
 def test_episodes_are_ranked_by_meaning(reader: DurableReader) -> None:
     mem = HierarchicalMemory(meaning=reader, budget_tokens=400)
-    topics = ["The invoice scanner jammed twice on paper tray two.", "Kitty napped on the study armchair all afternoon.",
-              "Delivery van parked outside at noon.", "Printer toner was replaced by the technician."]
-    for i, text in enumerate(topics * 3):
-        mem.record(Note(text=f"{text} Entry {i}.", source="log", topic=f"t{i}", timestamp=T0 + 60 * i))
-    mem.close_segment("test")
+    _episodes(mem)
     mem.settle()
     ctx = mem.context("Where does the cat like to sleep?")
     assert "Kitty napped" in ctx.sections["episodes"].text
@@ -132,7 +139,7 @@ def test_old_episodes_quoting_a_revoked_rule_show_that_it_was_revoked() -> None:
     assert "green bags" not in out and "since revoked" in out and out.startswith("[2026-03-02 07:00Z] topic")
 
 
-def test_without_meaning_memory_keeps_its_cue_words(caplog: pytest.LogCaptureFixture) -> None:
+def test_without_meaning_memory_keeps_its_cue_words() -> None:
     mem = HierarchicalMemory(meaning=False)
     _said(mem, "I never drink coffee after lunch.", T0)
     _said(mem, "Shellfish gives Nora hives.", T0 + 60)
@@ -174,3 +181,25 @@ def test_the_shipped_reader_was_trained_on_the_current_dev_split() -> None:
     assert weights["trained_on"]["dev_sha256"] == hashlib.sha256(dev.read_bytes()).hexdigest()[:16]
     assert weights["labels"] == list(LABELS) and weights["features"] == list(FEATURE_NAMES)
     assert len(weights["W"]) == 384 + len(FEATURE_NAMES)
+
+
+def test_episodes_of_a_reopened_store_are_ranked_by_meaning(tmp_path: Path, reader: DurableReader) -> None:
+    path = tmp_path / "episodes.db"
+    with HierarchicalMemory(SQLiteStore(path), meaning=False, budget_tokens=400) as old:
+        _episodes(old)
+    with HierarchicalMemory(SQLiteStore(path), meaning=reader, budget_tokens=400) as mem:
+        mem.settle()
+        assert "Kitty napped" in mem.context("Where does the cat like to sleep?").sections["episodes"].text
+
+
+def test_a_curated_wording_is_not_redacted_after_a_restart(tmp_path: Path, reader: DurableReader) -> None:
+    from omniact_sdk.memory.events import Preference
+
+    path = tmp_path / "curated.db"
+    with HierarchicalMemory(SQLiteStore(path), meaning=reader) as mem:
+        _said(mem, "I'm vegetarian, no meat in any recipe you suggest.", T0)
+        mem.record(Preference(content="vegetarian: no meat in any recipe", category="hard_preference",
+                              timestamp=T0 + 5))
+        assert _rules(mem) == ["vegetarian: no meat in any recipe"]
+    with HierarchicalMemory(SQLiteStore(path), meaning=reader) as mem:
+        assert "since revoked" not in mem.context("Suggest a recipe").text
