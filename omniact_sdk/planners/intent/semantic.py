@@ -110,6 +110,14 @@ class ClauseParse:
     problem: str = ""
 
 
+def _names_a_level(toks: Sequence[str], start: int, end: int) -> bool:
+    """The words at [start, end) are the name of a number said with them ("volume 50", "at 50 volume")."""
+    def number(i: int) -> bool:
+        return 0 <= i < len(toks) and bool(find_quantities([toks[i]]))
+
+    return (number(end) or number(start - 1) or (start >= 2 and toks[start - 1] in ("percent", "%") and number(start - 2)))
+
+
 def _template_readings(template: str) -> list[str]:
     """``"(turn|switch) on [the] {device}"`` -> ["turn on device", "switch on the device"]."""
     sentence, _ = split_fixed(template)
@@ -404,6 +412,7 @@ class SemanticParser:
         named = {i for m in mentions for i in range(m.start, m.end)}
         cands = self.index.rank(" ".join(toks), masked=self.index.masked(toks, named))
         first_problem: Optional[ClauseParse] = None
+        reading: Optional[ClauseParse] = None
         for cand in cands:
             if cand.score < self.threshold:
                 break
@@ -411,10 +420,33 @@ class SemanticParser:
                 continue  # "is the light on?" asks; it does not switch anything
             attempt = self._fill(cand, toks, mentions, quantities, last_objects, previous=previous)
             if not attempt.problem:
-                return attempt
+                if question or reading is None and not _reads_only(cand.skill):
+                    return attempt
+                if reading is not None and not _reads_only(cand.skill):
+                    if self._names_an_action(attempt, toks):
+                        return attempt
+                    continue
+                # "reading desk light on, please" is not a question: a skill that acts and
+                # understands all of it goes first; the reading stands if none does.
+                reading = reading or attempt
+                continue
             if first_problem is None:
                 first_problem = attempt
-        return first_problem
+        return reading or first_problem
+
+    def _names_an_action(self, parse: ClauseParse, toks: list[str]) -> bool:
+        """The clause itself says what the skill is to do: the words of an enum value
+        it chose are in it ("reading desk light on"), not only in the nearest exemplar."""
+        fields = self.fields[parse.skill.name]
+        for m in parse.matches:
+            for name, spec in fields.items():
+                value = m.slots.get(name)
+                if spec.kind != "enum" or value is None:
+                    continue
+                words = {str(value), str(value).replace("_", " ")} | set(ENUM_WORDS.get(str(value), ()))
+                if any(_phrase_at(toks, tokens(w)) >= 0 for w in words):
+                    return True
+        return False
 
     def _spell(self, toks: list[str]) -> list[str]:
         """Typos and texting shorthand to the words the parser knows ("wether" -> weather,
@@ -584,6 +616,7 @@ class SemanticParser:
                 continue
             options = list(spec.enum)
             best: Optional[tuple[int, int, int, Any, int]] = None  # (generic, -length, start, value, end)
+            first_generic: Optional[tuple[int, int, int, Any, int]] = None
             for value in options:
                 words = {str(value), str(value).replace("_", " ")} | set(ENUM_WORDS.get(str(value), ()))
                 for w in words:
@@ -599,6 +632,12 @@ class SemanticParser:
                         key = (int(str(value) in GENERIC_VALUES), -len(phrase), pos, value, pos + len(phrase))
                         if best is None or key[:3] < best[:3]:
                             best = key
+                        if key[0] and (first_generic is None or pos < first_generic[2]):
+                            first_generic = key
+            if best is not None and first_generic is not None and not best[0] and first_generic[2] < best[2] \
+                    and _names_a_level(toks, best[2], best[4]):
+                # "play music at volume 50": the verb says what to do; "volume 50" is only its level.
+                best = first_generic
             if best is not None:
                 f.slots[name] = best[3]
                 f.said[name] = " ".join(toks[best[2]:best[4]])
