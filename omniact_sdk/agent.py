@@ -70,7 +70,8 @@ class RunResult:
 class Agent:
     def __init__(self, runtime: "Runtime", planner: Any, executor: StepExecutor, *,
                  memory: Optional["HierarchicalMemory"] = None, max_steps: int = 30,
-                 max_invalid: int = 3, on_event: Optional[Callable[[AgentEvent], None]] = None) -> None:
+                 max_invalid: int = 3, on_event: Optional[Callable[[AgentEvent], None]] = None,
+                 clock: Optional[Callable[[], Any]] = None) -> None:
         self.runtime = runtime
         self.planner = planner
         self.executor = executor
@@ -80,6 +81,7 @@ class Agent:
         self.on_event = on_event or (lambda event: None)
         self._rules_key: Any = None
         self._rules: Any = None
+        self.clock = clock  # local time for rules with a time of day ("no music after 22:00"); default: now
 
     # -- memory helpers ----------------------------------------------------------
     def _record(self, event: Any) -> None:
@@ -107,7 +109,9 @@ class Agent:
 
             parser = self._rule_parser(registry, world)
             self._rules_key = key
-            self._rules = ConstraintGuard(compile_rules(sentences, parser)) if parser is not None else None
+            reader = getattr(self.memory, "reader", None)  # memory's own reader of durable statements
+            self._rules = (ConstraintGuard(compile_rules(sentences, parser, reader=reader), clock=self.clock)
+                           if parser is not None else None)
         return self._rules
 
     def _rule_parser(self, registry: Any, world: dict[str, list[str]]) -> Any:

@@ -45,6 +45,10 @@ def _norm(text: str) -> str:
     return " ".join(text.lower().split()).rstrip(".!")
 
 
+_NUMBER = re.compile(r"\b\d+(?:[.,]\d+)?\b|\b(?:ten|twenty|thirty|forty|fifty|sixty|seventy|eighty|ninety|hundred|"
+                     r"half)\b", re.I)
+
+
 class HierarchicalMemory:
     """Sensory, episodic and reflective memory over one store.
 
@@ -250,11 +254,29 @@ class HierarchicalMemory:
         happens here, outside the store transaction)."""
         if not isinstance(event, UserRequest) or self.reader is None:
             return []
-        readings = self.reader.read_all(event.text)
+        readings = [self._as_change(r) for r in self.reader.read_all(event.text)]
         # What was said but kept as no rule can still be revoked later (it lives on in
         # episode summaries): remember it with its vector.
         self._said.extend((r.text, r.vector) for r in readings if not (r.durable or r.revocation))
         return [r for r in readings if r.durable or r.revocation]
+
+    def _as_change(self, reading: Reading) -> Reading:
+        """A sentence read as no rule that changes a rule in force to a new value
+        ("volume 25 is too quiet now, I prefer 40") is a rule: it replaces that one."""
+        if reading.durable or reading.revocation or reading.vector is None or not self._vectors.enabled:
+            return reading
+        if not has_change_word(reading.text) or not _NUMBER.search(reading.text):
+            return reading
+        with self._lock:
+            rules = self._rules()
+        best = best_matches(reading.vector, rules)
+        if not best or best[0][0] < CHANGED:
+            return reading
+        old = self._reflection_records[best[0][1]]
+        label = str(old.data.get("label") or "preference")
+        if label not in ("constraint", "preference", "instruction", "fact"):
+            label = "preference"
+        return Reading(reading.text, label, reading.score, reading.vector)
 
     def _immediate_reflections(self, event: Any, rec: EventRecord,
                                readings: list[Reading]) -> tuple[list[ReflectionRecord], list[int]]:

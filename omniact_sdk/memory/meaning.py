@@ -29,7 +29,8 @@ __all__ = ["VectorIndex", "relation", "polarity", "revocation_subject", "has_rep
 # -- how a new rule relates to an older one ---------------------------------
 _CHANGE = re.compile(r"\b(switched|switch(?:ing)? to|changed|now|nowadays|these days|anymore|any more|no longer|"
                      r"instead|moved|new|back to|from now on|actually|turns out|started|stopped|"
-                     r"reorgani[sz]ed|rearranged|replaced|got rid of)\b", re.I)
+                     r"reorgani[sz]ed|rearranged|replaced|got rid of|change of plans?|on second thought|move (?:it|the \w+) to)\b",
+                     re.I)
 _ADDS = re.compile(r"\b(also|too|as well|either|another|in addition|besides)\b", re.I)
 _NEG = re.compile(r"\b(no|not|never|don't|dont|can't|cant|cannot|won't|shouldn't|mustn't|without|off|stop|avoid|"
                   r"isn't|aren't|nothing|none)\b|n't\b", re.I)

@@ -37,7 +37,6 @@ __all__ = ["Rule", "compile_rules", "ConstraintGuard", "Verdict"]
 _NEGATIVE = re.compile(r"^\s*(?:please\s+)?(?:never|don't|do not|dont|no|stop|avoid|not)\b\s*(?:ever\s+)?", re.I)
 _POSITIVE = re.compile(r"^\s*(?:i(?:'d)? (?:like|love|prefer|want)|we (?:like|prefer|want)|always|from now on,?|"
                        r"by default,?|usually|please always)\b\s*", re.I)
-_TIME = re.compile(r"\b(after|before|past)\s+(\d{1,2})(?::(\d{2}))?\s*(am|pm|a\.m\.|p\.m\.|o'clock|h)?\b", re.I)
 
 
 @dataclass(frozen=True)
@@ -76,65 +75,252 @@ def _same(a: Any, b: Any) -> bool:
     return bool(a == b)
 
 
-def _minutes(hour: str, minute: Optional[str], suffix: Optional[str]) -> int:
-    h, m = int(hour) % 24, int(minute or 0)
-    s = (suffix or "").lower().replace(".", "")
-    if s == "pm" and h < 12:
-        h += 12
-    if s == "am" and h == 12:
-        h = 0
-    return h * 60 + m
+# Words that say a call must not happen. Not "off" or "stop": "the lights off at
+# night, please" is a wish for an off call, not a ban on the light.
+_FORBIDS = re.compile(r"\b(?:never|don't|do not|dont|no|not|avoid|mustn't|must not|shouldn't|should not|can't|cannot|"
+                      r"isn't allowed|not allowed|off limits|off-limits|forbidden|banned|stays? out|keep out)\b|"
+                      r"n't\b", re.I)
+# Framing around the request in a standing instruction ("when you put music on for me, ...").
+_FRAME = re.compile(r"^\s*(?:(?:please|also|and|so|oh|ok|okay|actually|hey|from now on|by default|in future|"
+                    r"whenever|when|if|any time|every time|each time|you can|you may|feel free to|it's fine to|"
+                    r"it is fine to|it's ok to|it's okay to|go ahead and|i(?:'d)? (?:like|love|prefer|want)(?: you to)?|"
+                    r"we (?:like|prefer|want)|always|usually|you|make sure to|remember to|let's|lets)\b[\s,]*)+",
+                    re.I)
+# Where a reason or a condition starts: it is not part of what to do.
+_REASON = re.compile(r"\s*(?:[,;:]|\s(?:because|since|as|so that|so|while|when|whenever|if|unless|otherwise|but|cause|"
+                     r"cos|'cause|"
+                     r"or else)\s)\s*", re.I)
+# The same framing inside a piece ("for the AC I always want the fan on low").
+_FRAME_INSIDE = re.compile(r"\b(?:i(?:'d)?|we) (?:always |usually |really )?(?:like|love|prefer|want|need)(?: it| you to)?\b|"
+                           r"\b(?:always|usually|for me|for us|please|from now on|by default|in future)\b", re.I)
+_STOPPING = frozenset({"off", "stop", "pause"})  # defaults are for calls that start something
 
 
-def compile_rules(sentences: Iterable[str], parser: "SemanticParser") -> list[Rule]:
-    """Rules from the user's standing instructions; what cannot be read is skipped."""
+def compile_rules(sentences: Iterable[str], parser: "SemanticParser", *, reader: Any = None) -> list[Rule]:
+    """Rules from the user's standing instructions, read in the order they were
+    said: a later one replaces, amends or lifts an earlier one about the same
+    calls ("forget what I said about the music", "make it 50 from now on").
+    A sentence that is not a standing instruction (a plain request in the
+    history, a remark), or that cannot be read, changes nothing."""
+    reader = reader if reader is not None else _reader_for(parser)
     rules: list[Rule] = []
     for sentence in sentences:
         try:
-            rule = _compile_one(sentence, parser)
+            rules = _apply(sentence, rules, parser, reader)
         except Exception:  # a sentence must never break planning
             log.debug("could not read a rule from %r", sentence, exc_info=True)
-            rule = None
-        if rule is not None:
-            rules.append(rule)
     return rules
 
 
-def _compile_one(sentence: str, parser: "SemanticParser") -> Optional[Rule]:
-    text = sentence.strip().rstrip(".!")
-    after = before = None
-    for m in _TIME.finditer(text):
-        minutes = _minutes(m.group(2), m.group(3), m.group(4))
-        if m.group(1).lower() in ("after", "past"):
-            after = minutes
-        else:
-            before = minutes
-    body = _TIME.sub(" ", text)
-    negative = bool(_NEGATIVE.match(body))
-    body = _NEGATIVE.sub("", body) if negative else _POSITIVE.sub("", body)
-    if not negative and body == text:
-        return None  # neither a preference nor a prohibition
-    parse = parser.parse(body)
-    if parse is None or parse.problem or len(parse.matches) != 1:
-        return None
-    match = parse.matches[0]
-    fields = parser.fields[parse.skill.name]
+def _reader_for(parser: "SemanticParser") -> Any:
+    """The memory's durable-statement reader on the parser's encoder (one model of meaning), or None."""
+    encoder = getattr(parser, "encoder", None)
+    cached = _READERS.get(id(encoder))
+    if cached is not None and cached[0] is encoder:
+        return cached[1]
+    try:
+        from ..memory.durable import DurableReader, is_model
+
+        reader = DurableReader(encoder) if encoder is not None and is_model(encoder) else None
+    except ImportError:
+        reader = None
+    _READERS[id(encoder)] = (encoder, reader)
+    return reader
+
+
+_READERS: dict[int, tuple[Any, Any]] = {}
+
+
+def _reading(sentence: str, reader: Any) -> str:
+    """``rule``, ``revocation`` or ``none`` for one sentence."""
+    from ..memory.durable import _EXPLICIT_REVOCATION
+
+    if _EXPLICIT_REVOCATION.search(sentence):
+        return "revocation"
+    if reader is not None:
+        label = reader.read(sentence).label
+        if label == "revocation":
+            return "revocation"
+        if label in ("constraint", "preference", "instruction"):
+            return "rule"
+    # Without the model, or where it hesitates: the explicit forms.
+    if _NEGATIVE.match(sentence) or _POSITIVE.match(sentence):
+        return "rule"
+    return "none"
+
+
+@dataclass
+class _Said:
+    skill: str
+    slots: dict[str, Any]
+    negative: bool
+
+
+def _read_calls(text: str, parser: "SemanticParser") -> Optional[_Said]:
+    """The call a standing instruction is about, from its pieces ("when you put
+    music on for me" + "keep it at volume 25"), with whether it is forbidden."""
+    pieces = [p for p in _REASON.split(text) if p and p.strip(" ,.")]
+    said: Optional[_Said] = None
+    previous = None
+    for piece in pieces:
+        negative = bool(_FORBIDS.search(piece))
+        body = _NEGATIVE.sub("", piece) if _NEGATIVE.match(piece) else piece
+        body = _FRAME.sub("", body).strip(" ,.!")
+        if not body:
+            continue
+        parse = None
+        inside = " ".join(_FRAME_INSIDE.sub(" ", body).split())
+        for attempt in dict.fromkeys((body, _FORBIDS.sub(" ", body).strip(), inside)):
+            candidate = parser.parse(attempt, previous=previous) if attempt else None
+            if candidate is not None and not candidate.problem and len(candidate.matches) == 1:
+                parse = candidate
+                break
+        if parse is None:
+            if said is not None:
+                said.negative = said.negative or negative
+                _newer_amount(said, body, parser)
+            continue
+        slots = dict(parse.matches[0].slots)
+        if said is None:
+            said = _Said(parse.skill.name, slots, negative)
+        elif parse.skill.name == said.skill:
+            for k, v in slots.items():
+                said.slots[k] = v  # a later piece says more (or a newer value) of the same call
+            said.negative = said.negative or negative
+        previous = parse
+    return said
+
+
+def _newer_amount(said: _Said, piece: str, parser: "SemanticParser") -> None:
+    """A piece that only gives a number ("..., I prefer 40") sets the amount the call has."""
+    from ..nlu.entities import tokens
+    from ..nlu.quantities import find_quantities
+
+    found = find_quantities(tokens(piece))
+    amounts = [n for n, v in said.slots.items()
+               if (parser.fields[said.skill].get(n) is not None and
+                   parser.fields[said.skill][n].kind in ("integer", "number"))]
+    if len(found) == 1 and len(amounts) == 1:
+        value = found[0].value
+        said.slots[amounts[0]] = int(value) if parser.fields[said.skill][amounts[0]].kind == "integer" else value
+
+
+def _rule_of(said: _Said, sentence: str, window: "Any", parser: "SemanticParser") -> Optional[Rule]:
+    fields = parser.fields[said.skill]
     when: dict[str, Any] = {}
     values: dict[str, Any] = {}
-    for name, value in match.slots.items():
+    for name, value in said.slots.items():
         spec = fields.get(name)
         if spec is None:
             continue
-        # Names and modes say which calls the rule is about; amounts are what it sets.
-        if spec.kind in ("enum", "boolean") or spec.vocabulary or negative:
-            when[name] = value
-        else:
+        if said.negative:
+            if spec.kind not in ("integer", "number"):  # a ban names what; a level is not part of it
+                when[name] = value
+        elif spec.vocabulary or spec.kind == "text":
+            when[name] = value  # what the preference is about: the device, the kind of audio
+        elif name != "action" or value not in _STOPPING | {"on", "play", "set"}:
             values[name] = value
-    if negative:
-        return Rule("forbid", parse.skill.name, when, {}, sentence.strip(), after, before)
+    if said.negative:
+        return Rule("forbid", said.skill, when, {}, sentence.strip(), window.after, window.before)
+    values.pop("action", None) if "action" in values and len(values) > 1 else None
     if not values:
-        return None  # "I like the living room light" names no value to default
-    return Rule("default", parse.skill.name, when, values, sentence.strip(), after, before)
+        return Rule("permit", said.skill, when, {}, sentence.strip(), window.after, window.before)
+    return Rule("default", said.skill, when, values, sentence.strip(), window.after, window.before)
+
+
+def _compatible(old: Rule, skill: str, slots: Mapping[str, Any]) -> bool:
+    """``old`` is about these calls: same skill, and no name in common differs."""
+    return old.skill == skill and all(_same(slots[k], v) for k, v in old.when.items() if k in slots)
+
+
+def _apply(sentence: str, rules: list[Rule], parser: "SemanticParser", reader: Any) -> list[Rule]:
+    from ..nlu.times import find_window
+
+    from ..memory.meaning import has_change_word
+
+    reading = _reading(sentence, reader)
+    if reading == "none" and not (rules and has_change_word(sentence)):
+        return rules
+    window = find_window(sentence.strip())
+    if window.after is None and window.before is None and has_change_word(sentence):
+        moved = _moved_window(sentence, rules, parser)
+        if moved is not None:
+            return moved
+    said = _read_calls(window.rest, parser)
+    if reading == "none":
+        # "Volume 25 is too quiet now, I prefer 40": a change said of calls a rule is about amends it.
+        if said is None or not any(_compatible(r, said.skill, said.slots) for r in rules):
+            return rules
+    if reading == "revocation":
+        if said is not None:
+            kept = [r for r in rules if not _compatible(r, said.skill, said.slots)]
+            if len(kept) < len(rules):
+                return kept
+        return _retire_closest(sentence, rules, parser)
+    if said is None:
+        return rules
+    rule = _rule_of(said, sentence, window, parser)
+    if rule is None:
+        return rules
+    if rule.kind == "permit":
+        # "you can put the book in the basket now": lifts a ban on that call; it adds no rule.
+        return [r for r in rules if not (r.kind == "forbid" and _compatible(r, rule.skill, said.slots))]
+    # A newer rule of the same kind about the same calls replaces the older one.
+    kept = [r for r in rules if not (r.kind == rule.kind and _compatible(r, rule.skill, rule.when) and
+                                     _compatible(rule, r.skill, r.when) and
+                                     (rule.kind == "forbid" or set(r.values) & set(rule.values)))]
+    return kept + [rule]
+
+
+_MOVED_TO = re.compile(r"\b(?:to|at|until|till|from)\s+(\d{1,2})(?::(\d{2}))?\s*(am|pm|a\.m\.|p\.m\.)?", re.I)
+
+
+def _moved_window(sentence: str, rules: list[Rule], parser: "SemanticParser") -> Optional[list[Rule]]:
+    """ "Move the music curfew to 11 pm instead of 10": the closest rule with a time
+    of day gets the new time; None when nothing like that is said."""
+    from dataclasses import replace
+
+    from ..memory.meaning import CHANGED, cosine
+
+    m = _MOVED_TO.search(sentence)
+    timed = [i for i, r in enumerate(rules) if r.after is not None or r.before is not None]
+    encoder = getattr(parser, "encoder", None)
+    if m is None or not timed or encoder is None:
+        return None
+    hour, minute = int(m.group(1)), int(m.group(2) or 0)
+    suffix = (m.group(3) or "").lower()
+    if suffix.startswith("p") and hour < 12:
+        hour += 12
+    if hour > 23 or minute > 59:
+        return None
+    vecs = encoder.encode([sentence] + [rules[i].text for i in timed])
+    scores = [cosine(vecs[0], v) for v in vecs[1:]]
+    k = max(range(len(timed)), key=lambda j: scores[j])
+    if scores[k] < CHANGED:
+        return None
+    old = rules[timed[k]]
+    if not suffix and old.after is not None and old.after >= 12 * 60 and hour < 12:
+        hour += 12  # "to 11" said of an evening curfew
+    minutes = hour * 60 + minute
+    new = replace(old, after=minutes, text=f"{old.text} ({sentence.strip()})") if old.after is not None else \
+        replace(old, before=minutes, text=f"{old.text} ({sentence.strip()})")
+    return rules[:timed[k]] + [new] + rules[timed[k] + 1:]
+
+
+def _retire_closest(sentence: str, rules: list[Rule], parser: "SemanticParser") -> list[Rule]:
+    """A revocation that names no call ("ignore my light preference from before")
+    retires the rule closest to it in meaning, if any is close enough."""
+    from ..memory.meaning import REVOKES, cosine, revocation_subject
+
+    encoder = getattr(parser, "encoder", None)
+    if not rules or encoder is None:
+        return rules
+    vecs = encoder.encode([revocation_subject(sentence)] + [r.text for r in rules])
+    scores = [cosine(vecs[0], v) for v in vecs[1:]]
+    best = max(range(len(rules)), key=lambda i: scores[i])
+    if scores[best] < REVOKES:
+        return rules
+    return rules[:best] + rules[best + 1:]
 
 
 @dataclass
@@ -166,8 +352,9 @@ class ConstraintGuard:
                 return verdict
         params = dict(call.parameters)
         explicit = set(said) | {k for k, v in params.items() if v not in (None, "", "none")}
+        stopping = any(str(v).lower() in _STOPPING for v in params.values() if isinstance(v, str))
         for rule in self.rules:
-            if rule.kind != "default" or not rule.active(now) or not rule.matches(call):
+            if rule.kind != "default" or stopping or not rule.active(now) or not rule.matches(call):
                 continue
             fresh = {k: v for k, v in rule.values.items() if k not in explicit}
             if fresh:

@@ -36,7 +36,7 @@ def _call(skill: str, **params: Any) -> SkillCall:
 def test_a_liked_level_becomes_the_default(parser: Any) -> None:
     (rule,) = compile_rules(["I like the living room light at 30%"], parser)
     assert rule.kind == "default" and rule.skill == "control_light"
-    assert rule.when == {"device": "living room light", "action": "on"} and rule.values == {"brightness": 30}
+    assert rule.when == {"device": "living room light"} and rule.values == {"brightness": 30}
     guard = ConstraintGuard([rule])
     filled = guard.check(_call("control_light", device="living room light", action="on"))
     assert filled.call.parameters["brightness"] == 30 and filled.filled_by == [rule]
@@ -44,11 +44,14 @@ def test_a_liked_level_becomes_the_default(parser: Any) -> None:
     assert said.call.parameters["brightness"] == 80  # what the request says wins
     other = guard.check(_call("control_light", device="entrance light", action="on"))
     assert "brightness" not in other.call.parameters
+    off = guard.check(_call("control_light", device="living room light", action="off"))
+    assert "brightness" not in off.call.parameters  # a default is for a call that starts something
 
 
 def test_a_prohibition_with_a_time_of_day(parser: Any) -> None:
     (rule,) = compile_rules(["No music after 22:00"], parser)
     assert rule.kind == "forbid" and rule.skill == "play_audio" and rule.after == 22 * 60
+    assert rule.before == 6 * 60  # an evening ban holds through the night
     late = ConstraintGuard([rule], clock=lambda: datetime(2026, 12, 15, 23, 5))
     early = ConstraintGuard([rule], clock=lambda: datetime(2026, 12, 15, 18, 0))
     music = _call("play_audio", action="play", audio_type="music")
@@ -56,6 +59,8 @@ def test_a_prohibition_with_a_time_of_day(parser: Any) -> None:
     assert verdict.refused_by is rule and "No music after 22:00" in verdict.message
     assert early.check(music).refused_by is None
     assert late.check(_call("play_audio", action="stop")).refused_by is None
+    after_midnight = ConstraintGuard([rule], clock=lambda: datetime(2026, 12, 16, 0, 30))
+    assert after_midnight.check(music).refused_by is rule
 
 
 def test_never_refuses_the_matching_call(parser: Any) -> None:
@@ -67,6 +72,52 @@ def test_never_refuses_the_matching_call(parser: Any) -> None:
 
 def test_sentences_without_a_readable_rule_make_none(parser: Any) -> None:
     assert compile_rules(["My son can't have gluten", "the cat sleeps in the study", "", "🙂"], parser) == []
+
+
+def test_a_plain_request_in_the_history_is_not_a_rule(parser: Any) -> None:
+    # Read from a raw history, "play some music" at 3 pm must not lift the night ban, nor become one.
+    rules = compile_rules(["Please never play music after 10 pm, the neighbours complain.", "Play some music.",
+                           "Turn on the living room light."], parser)
+    assert [(r.kind, r.skill) for r in rules] == [("forbid", "play_audio")]
+
+
+def test_a_reason_and_a_condition_are_not_part_of_the_call(parser: Any) -> None:
+    (rule,) = compile_rules(["When you put music on for me, keep it at volume 25, I have sensitive ears."], parser)
+    assert (rule.kind, rule.skill, dict(rule.values)) == ("default", "play_audio", {"volume": 25})
+    (rule,) = compile_rules(["Do not drive to the kitchen while the floor is being redone, it stays off limits."],
+                            parser)
+    assert (rule.kind, rule.skill, dict(rule.when)) == ("forbid", "navigate_to", {"target_location": "kitchen"})
+
+
+@pytest.mark.parametrize("later", [
+    "The neighbours moved out, so you can play music late again.",
+    "Forget what I said about the music.",
+])
+def test_a_later_sentence_lifts_a_ban(parser: Any, later: str) -> None:
+    assert compile_rules(["Please never play music after 10 pm, the neighbours complain.", later], parser) == []
+
+
+def test_a_permission_lifts_only_the_ban_it_names(parser: Any) -> None:
+    rules = compile_rules(["Never put the book in the basket.", "Don't turn on the air conditioner.",
+                           "You can put the book in the basket now."], parser)
+    assert [(r.kind, r.skill) for r in rules] == [("forbid", "control_air_conditioner")]
+
+
+@pytest.mark.parametrize("later, value", [
+    ("Actually, make my living room light 50 percent from now on.", 50),
+    ("30 percent is too dark now, I prefer 45.", 45),
+])
+def test_a_later_value_replaces_the_older(parser: Any, later: str, value: int) -> None:
+    (rule,) = compile_rules(["I like the living room light at 30 percent.", later], parser)
+    assert rule.kind == "default" and rule.values == {"brightness": value}
+
+
+def test_a_moved_curfew_keeps_the_ban_with_the_new_time(parser: Any) -> None:
+    (rule,) = compile_rules(["Please never play music after 10 pm.",
+                             "Let's move the music curfew to 11 pm instead of 10."], parser)
+    assert rule.kind == "forbid" and rule.after == 23 * 60
+    half_past_ten = ConstraintGuard([rule], clock=lambda: datetime(2026, 12, 15, 22, 30))
+    assert half_past_ten.check(_call("play_audio", action="play", audio_type="music")).refused_by is None
 
 
 def test_the_agent_refuses_a_prohibited_call_from_any_planner(make_plugin_host: Any) -> None:

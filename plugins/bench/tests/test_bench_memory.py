@@ -61,3 +61,37 @@ def test_custom_case_file(tmp_path):
 def test_bench_command_lists_benchmarks(capsys):
     assert cli(["bench"]) == 2
     assert "memory" in capsys.readouterr().out
+
+
+def test_acting_quick_run_scores_what_the_agent_executes(tmp_path):
+    """One dev case of each kind through the real agent loop: memory must change
+    what is executed, and a ban must be refused by the guard, not merely asked about."""
+    assert cli(["bench", "memory", "--acting", "dev", "--quick", "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "memory_acting_dev_quick.json").read_text())
+    s = report["strategies"]
+    assert set(s) == {"none", "raw", "sliding_window", "turn_summary", "episodic", "full"}
+    assert report["cases"] == 7  # default, explicit_wins, forbid, forbid_inactive, revoked, replaced, unrelated
+    assert s["full"]["satisfaction"] > s["none"]["satisfaction"]
+    assert s["full"]["satisfaction"] > s["sliding_window"]["satisfaction"]
+    outcomes = {(o["case"], o["strategy"]): o for o in report["outcomes"]}
+    forbid = next(o["case"] for o in report["outcomes"] if o["kind"] == "forbid")
+    assert outcomes[(forbid, "none")]["violated"], "without memory the banned call runs"
+    assert outcomes[(forbid, "full")]["satisfied"] and outcomes[(forbid, "full")]["refused"]
+
+
+def test_acting_case_files_are_checked(tmp_path):
+    import pytest
+
+    from omniact_bench.benchmarks.memory_acting import load_cases
+
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"format": "omniact-memory-acting/1", "cases": [
+        {"id": "x", "kind": "default", "said": [{"position": 0.2, "text": "hi"}], "clock": "25:00",
+         "request": "r", "expect": {"calls": [{"action": "speak"}]}}]}))
+    with pytest.raises(SystemExit, match="clock must be HH:MM"):
+        load_cases(bad)
+    for split in ("dev", "heldout"):
+        from omniact_bench.benchmarks.memory import CASES_DIR
+
+        data = load_cases(CASES_DIR / f"memory_acting_{split}.json")
+        assert len(data["cases"]) >= 30

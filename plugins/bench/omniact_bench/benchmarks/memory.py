@@ -497,7 +497,15 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("--extraction", choices=("dev", "heldout", "all"),
                         help="score the durable-statement reader on the labelled utterances instead "
                              "(benchmarks/data/memory/extraction_*.json) and exit")
+    parser.add_argument("--acting", choices=("dev", "heldout", "all"),
+                        help="constraint satisfaction of the executed plans instead: the agent loop runs each "
+                             "case's request with every strategy's context as its memory "
+                             "(benchmarks/cases/memory_acting_*.json; heldout is never tuned on) and exit")
     args = parser.parse_args(argv)
+    if args.acting:
+        from .memory_acting import main as acting_main
+
+        return acting_main(["dev", "heldout"] if args.acting == "all" else [args.acting], args, argv)
     if args.extraction:
         from .memory_extraction import main as extraction_main
 
