@@ -18,7 +18,9 @@ Subclass the contract for your interface in a test module and provide the
 The checks: lifecycle transitions and refusals in the wrong state, context
 manager, description while disconnected, safety limits refused with
 ``SafetyLimitError`` before the driver moves, moves returning what was sent,
-and ``stop`` during a move.
+and ``stop`` during a move. Grippers also: ``wait=False`` returning a move in
+progress, and ``holding`` (an object between the fingers comes from the
+optional ``make_device_with_object`` fixture).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Optional
 
 import pytest
 
@@ -256,6 +258,76 @@ class GripperContract(DeviceContract):
         device.stop()
         device.configure()
         device.stop()
+
+    # -- motion, wait=False and holding --------------------------------------------
+    @pytest.fixture
+    def make_device_with_object(self) -> Optional[Callable[[], Gripper]]:
+        """Override: a callable building a fresh, unconfigured gripper with an
+        object between its fingers, narrower than fully open. None skips the
+        holding-an-object check."""
+        return None
+
+    @staticmethod
+    def _until_idle(gripper: Gripper, timeout: float = 10.0) -> Any:
+        end = time.monotonic() + timeout
+        state = gripper.get_state()
+        while state.moving and time.monotonic() < end:
+            time.sleep(0.005)
+            state = gripper.get_state()
+        assert not state.moving, f"the fingers still move {timeout} s after the move"
+        return state
+
+    def test_wait_false_returns_a_move_in_progress(self, active: Gripper) -> None:
+        opened = active.open(wait=True)
+        sent = active.close(wait=False)
+        assert isinstance(sent, GripperCommand)
+        first = active.get_state()
+        # Right after a move is accepted the driver must not report the fingers idle where they were.
+        assert first.moving or first.width < opened.width - 0.002, f"close(wait=False) then {first}"
+        closed = self._until_idle(active)
+        assert closed.width < opened.width
+
+    def test_stop_during_move(self, active: Gripper) -> None:
+        active.open(wait=True)
+        active.close(wait=True)
+        closed_width = active.get_state().width
+        active.open(wait=True)
+        t, errors = _run_in_thread(lambda: active.close(wait=True))
+        end = time.monotonic() + 5.0
+        while not active.get_state().moving and t.is_alive() and time.monotonic() < end:
+            time.sleep(0.001)
+        active.stop()
+        t.join(timeout=5.0)
+        assert not t.is_alive(), "a blocked move must return after stop()"
+        assert not errors or not isinstance(errors[0], SafetyLimitError)
+        stopped = self._until_idle(active)
+        assert stopped.width > closed_width + 0.002, "stop() did not stop the fingers short of closed"
+        active.close(wait=True)  # a stop is not a latch: the next move runs
+        assert self._until_idle(active).width < stopped.width
+
+    def test_closing_on_nothing_is_not_holding(self, active: Gripper) -> None:
+        active.open(wait=True)
+        active.close(wait=True)
+        assert active.get_state().holding in (False, None)
+
+    def test_holding_an_object(self, make_device_with_object: Optional[Callable[[], Gripper]],
+                               new_device: Callable[[], Device]) -> None:
+        if make_device_with_object is None:
+            pytest.skip("this driver's tests provide no gripper with an object (make_device_with_object)")
+        gripper = make_device_with_object()
+        try:
+            gripper.configure()
+            gripper.activate()
+            gripper.open(wait=True)
+            gripper.close(wait=True)
+            state = gripper.get_state()
+            assert state.holding is True, state
+            assert 0.0 < state.width < gripper.config.max_width
+            assert not state.moving
+            gripper.open(wait=True)
+            assert gripper.get_state().holding in (False, None)
+        finally:
+            gripper.shutdown()
 
 
 class MobileBaseContract(DeviceContract):

@@ -37,6 +37,10 @@ class TestMockGripper(GripperContract):
     def make_device(self):
         return lambda: MockGripper(MockGripperConfig(speed_scale=20.0))
 
+    @pytest.fixture
+    def make_device_with_object(self):
+        return lambda: MockGripper(MockGripperConfig(speed_scale=20.0, object_width=0.03))
+
 
 PLACES = {"dock": Pose2D(x=0, y=0), "entrance": Pose2D(x=4, y=1), "kitchen": Pose2D(x=-2, y=3),
           "bedroom": Pose2D(x=9, y=9)}

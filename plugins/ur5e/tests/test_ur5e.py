@@ -1,5 +1,5 @@
-"""UR5e and Robotiq drivers: kinematics, connection guards against real sockets,
-missing-extra errors, and the HAL gripper contract over the URCap protocol."""
+"""UR5e driver: kinematics, connection guards against real sockets and
+missing-extra errors. The Robotiq gripper's tests are in test_robotiq*.py."""
 
 from __future__ import annotations
 
@@ -8,20 +8,14 @@ import random
 import socket
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
 from omniact_sdk.errors import MissingExtraError
 from omniact_sdk.hal import DeviceNotConnectedError, SafetyLimitError
-from omniact_sdk.testing.hal_contract import GripperContract
 
 from omniact_ur5e.arm import RTDE_PORT, UR5eArm, UR5eConfig
 from omniact_ur5e.kinematics import forward_kinematics
-from omniact_ur5e.robotiq import Robotiq2F85, Robotiq2F85Config
-
-sys.path.insert(0, str(Path(__file__).parent))
-from fake_urcap import FakeGripper, FakeURCap  # noqa: E402
 
 
 def _loopback_host() -> str:
@@ -82,47 +76,6 @@ def test_missing_ur_rtde_names_the_extra(monkeypatch):
 def test_plugin_registers_drivers_without_heavy_imports(make_plugin_host):
     host = make_plugin_host("ur5e")
     assert set(host.drivers()) >= {"ur5e.arm", "ur5e.robotiq_2f85"}
-
-
-@pytest.fixture
-def urcap():
-    server = FakeURCap()
-    yield server
-    server.close()
-
-
-class TestRobotiqOverURCap(GripperContract):
-    @pytest.fixture
-    def make_device(self, urcap):
-        return lambda: Robotiq2F85(Robotiq2F85Config(host="127.0.0.1", port=urcap.port), name="gripper")
-
-
-def test_grasp_detects_object():
-    server = FakeURCap(FakeGripper(object_at=150))
-    try:
-        with Robotiq2F85(Robotiq2F85Config(host="127.0.0.1", port=server.port)) as g:
-            g.open()
-            sent = g.close(force=100)
-            assert sent.width == 0.0 and sent.force == pytest.approx(100, abs=1.0)  # as quantised on the wire
-            state = g.get_state()
-            assert state.holding is True
-            assert 0.0 < state.width < g.config.max_width
-    finally:
-        server.close()
-
-
-def test_unreachable_gripper_is_a_connection_error():
-    g = Robotiq2F85(Robotiq2F85Config(host=_loopback_host(), port=URCAP_PORT_FREE(), timeout=0.5))
-    with pytest.raises(DeviceNotConnectedError):
-        g.configure()
-
-
-def URCAP_PORT_FREE() -> int:
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 @pytest.mark.parametrize("accepted, ok", [(1, True), (0, False)])

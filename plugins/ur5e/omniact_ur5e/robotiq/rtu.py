@@ -1,0 +1,154 @@
+"""Modbus RTU over a serial port (pyserial): the 2F-85's own RS-485 link
+through its USB adapter, 115200 8N1, slave 9. One request at a time, each
+reply CRC-checked; a bad or missing reply is retried, a vanished port is
+reopened on the next request (the adapter was unplugged and plugged back)."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from typing import Any, Callable, Optional
+
+from omniact_sdk.errors import MissingExtraError
+from omniact_sdk.hal import DeviceNotConnectedError, DeviceTimeoutError
+
+from . import modbus
+from .registers import ACTION_REGISTER, REGISTER_COUNT, STATUS_REGISTER, ActionRequest, Status
+
+__all__ = ["RtuTransport"]
+
+log = logging.getLogger("omniact.ur5e.robotiq")
+
+
+def open_serial(port: str, baudrate: int, timeout: float, inter_byte_timeout: float) -> Any:
+    try:
+        import serial
+    except ImportError:
+        raise MissingExtraError("pyserial", "omniact-ur5e", "rtu") from None
+    try:
+        return serial.Serial(port, baudrate=baudrate, bytesize=serial.EIGHTBITS, parity=serial.PARITY_NONE,
+                             stopbits=serial.STOPBITS_ONE, timeout=timeout, inter_byte_timeout=inter_byte_timeout,
+                             exclusive=True)
+    except (serial.SerialException, OSError, ValueError) as exc:
+        raise DeviceNotConnectedError(f"Robotiq serial port {port}: {exc}; check the USB-RS485 adapter is plugged "
+                                      "in and that no other program holds the port") from None
+
+
+class RtuTransport:
+    """The Robotiq registers over Modbus RTU; thread-safe."""
+
+    def __init__(self, port: str, *, slave: int = 9, baudrate: int = 115200, timeout: float = 0.2,
+                 retries: int = 2, inter_byte_timeout: Optional[float] = None,
+                 opener: Callable[..., Any] = open_serial) -> None:
+        self.port, self.slave, self.baudrate = port, slave, baudrate
+        self.timeout, self.retries = timeout, retries
+        self.gap = modbus.inter_frame_gap(baudrate)
+        # t1.5 is 0.75 ms at 115200, but USB adapters deliver bytes in packets a
+        # few ms apart, so a frame is only cut when the line stays quiet longer.
+        self.inter_byte_timeout = inter_byte_timeout if inter_byte_timeout is not None else max(0.02, 8 * self.gap)
+        self._opener = opener
+        self._lock = threading.Lock()
+        self._serial: Any = None
+        self._last_activity = 0.0
+        self._open()
+
+    def _where(self) -> str:
+        return f"Robotiq on {self.port} (slave {self.slave}, {self.baudrate} 8N1)"
+
+    def _open(self) -> None:
+        self._serial = self._opener(self.port, self.baudrate, self.timeout, self.inter_byte_timeout)
+
+    def _drop(self, why: str) -> DeviceNotConnectedError:
+        self._close_port()
+        return DeviceNotConnectedError(f"{self._where()}: {why}; the port is reopened on the next request")
+
+    def _close_port(self) -> None:
+        if self._serial is not None:
+            try:
+                self._serial.close()
+            except Exception:  # a vanished device can fail to close; it is gone either way
+                pass
+            self._serial = None
+
+    def _transact(self, request: bytes, reply_length: int, what: str) -> bytes:
+        with self._lock:
+            if self._serial is None:
+                self._open()
+            problems: list[str] = []
+            for attempt in range(self.retries + 1):
+                try:
+                    reply = self._exchange(request, reply_length)
+                except OSError as exc:  # serial.SerialException is an IOError
+                    raise self._drop(f"link lost during {what} ({exc})") from None
+                if not reply:
+                    problems.append("no reply")
+                    continue
+                if len(reply) >= 5 and reply[1] == request[1] | 0x80 and modbus.crc_ok(reply[:5]):
+                    return reply  # an exception answer: not worth a retry, the parser names it
+                if not modbus.crc_ok(reply):
+                    problems.append(f"bad CRC in {reply.hex(' ')}")
+                    self._settle()
+                    continue
+                if len(reply) != reply_length:
+                    problems.append(f"{len(reply)} of {reply_length} bytes")
+                    self._settle()
+                    continue
+                return reply
+            tries = self.retries + 1
+            if all(p == "no reply" for p in problems):
+                raise DeviceTimeoutError(f"{self._where()}: no reply to {what} within {self.timeout} s "
+                                         f"({tries} tries); check power, RS-485 wiring (A/B), baud rate and slave id")
+            raise DeviceTimeoutError(f"{self._where()}: no valid reply to {what} in {tries} tries "
+                                     f"({'; '.join(problems)}); check RS-485 wiring, termination and grounding")
+
+    def _exchange(self, request: bytes, reply_length: int) -> bytes:
+        port = self._serial
+        # RTU: at least t3.5 of silence between frames, or the slave merges them.
+        wait = self._last_activity + self.gap - time.monotonic()
+        if wait > 0:
+            time.sleep(wait)
+        port.reset_input_buffer()  # a late reply to an earlier try must not pass for this one
+        port.write(request)
+        port.flush()
+        head = port.read(1)  # waits up to `timeout` for the slave to start answering
+        if not head:
+            self._last_activity = time.monotonic()
+            return b""
+        # An exception reply is 5 bytes; the rest of a normal one arrives back to back.
+        rest = port.read(4)
+        reply = head + rest
+        if len(reply) == 5 and reply[1] & 0x80:
+            self._last_activity = time.monotonic()
+            return reply
+        if len(reply) == 5:
+            reply += port.read(reply_length - 5)
+        self._last_activity = time.monotonic()
+        return reply
+
+    def _settle(self) -> None:
+        """After a bad frame, wait for the line to go quiet so leftovers are not read as the next reply."""
+        port = self._serial
+        saved = port.timeout
+        port.timeout = max(self.gap, self.inter_byte_timeout)
+        try:
+            while port.read(64):
+                pass
+        finally:
+            port.timeout = saved
+        self._last_activity = time.monotonic()
+
+    # -- RobotiqTransport --------------------------------------------------
+    def write(self, request: ActionRequest) -> None:
+        frame = modbus.write_multiple_registers(self.slave, ACTION_REGISTER, request.to_bytes())
+        reply = self._transact(frame, modbus.write_reply_length(), "the action request")
+        modbus.parse_write_reply(reply, self.slave, ACTION_REGISTER, REGISTER_COUNT)
+
+    def read(self) -> Status:
+        frame = modbus.read_input_registers(self.slave, STATUS_REGISTER, REGISTER_COUNT)
+        reply = self._transact(frame, modbus.read_reply_length(REGISTER_COUNT), "the status read")
+        return Status.from_bytes(modbus.parse_read_reply(reply, self.slave, REGISTER_COUNT))
+
+    def close(self) -> None:
+        with self._lock:
+            self._close_port()
