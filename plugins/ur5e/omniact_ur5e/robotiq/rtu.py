@@ -21,15 +21,15 @@ __all__ = ["RtuTransport"]
 log = logging.getLogger("omniact.ur5e.robotiq")
 
 
-def open_serial(port: str, baudrate: int, timeout: float, inter_byte_timeout: float) -> Any:
+def open_serial(port: str, baudrate: int, read_timeout: float) -> Any:
+    """An 8N1 pyserial port whose reads return after ``read_timeout`` s of silence at most."""
     try:
         import serial
     except ImportError:
         raise MissingExtraError("pyserial", "omniact-ur5e", "rtu") from None
     try:
         return serial.Serial(port, baudrate=baudrate, bytesize=serial.EIGHTBITS, parity=serial.PARITY_NONE,
-                             stopbits=serial.STOPBITS_ONE, timeout=timeout, inter_byte_timeout=inter_byte_timeout,
-                             exclusive=True)
+                             stopbits=serial.STOPBITS_ONE, timeout=read_timeout, exclusive=True)
     except (serial.SerialException, OSError, ValueError) as exc:
         raise DeviceNotConnectedError(f"Robotiq serial port {port}: {exc}; check the USB-RS485 adapter is plugged "
                                       "in and that no other program holds the port") from None
@@ -57,7 +57,8 @@ class RtuTransport:
         return f"Robotiq on {self.port} (slave {self.slave}, {self.baudrate} 8N1)"
 
     def _open(self) -> None:
-        self._serial = self._opener(self.port, self.baudrate, self.timeout, self.inter_byte_timeout)
+        # The port's own timeout is the inter-character one; the reply timeout is counted here.
+        self._serial = self._opener(self.port, self.baudrate, self.inter_byte_timeout)
 
     def _drop(self, why: str) -> DeviceNotConnectedError:
         self._close_port()
@@ -110,32 +111,32 @@ class RtuTransport:
             time.sleep(wait)
         port.reset_input_buffer()  # a late reply to an earlier try must not pass for this one
         port.write(request)
-        port.flush()
-        head = port.read(1)  # waits up to `timeout` for the slave to start answering
-        if not head:
+        try:
+            return self._read_frame(port, reply_length)
+        finally:
             self._last_activity = time.monotonic()
+
+    def _read_frame(self, port: Any, reply_length: int) -> bytes:
+        deadline = time.monotonic() + self.timeout
+        reply = b""
+        while not reply and time.monotonic() < deadline:
+            reply = port.read(1)  # each read waits at most inter_byte_timeout
+        if not reply:
             return b""
-        # An exception reply is 5 bytes; the rest of a normal one arrives back to back.
-        rest = port.read(4)
-        reply = head + rest
-        if len(reply) == 5 and reply[1] & 0x80:
-            self._last_activity = time.monotonic()
-            return reply
-        if len(reply) == 5:
-            reply += port.read(reply_length - 5)
-        self._last_activity = time.monotonic()
+        # The rest arrives back to back; a silence longer than the inter-character timeout ends the frame.
+        while len(reply) < reply_length:
+            if len(reply) == 5 and reply[1] & 0x80:
+                break  # an exception reply is 5 bytes
+            chunk = port.read((5 if len(reply) < 5 else reply_length) - len(reply))
+            if not chunk:
+                break
+            reply += chunk
         return reply
 
     def _settle(self) -> None:
         """After a bad frame, wait for the line to go quiet so leftovers are not read as the next reply."""
-        port = self._serial
-        saved = port.timeout
-        port.timeout = max(self.gap, self.inter_byte_timeout)
-        try:
-            while port.read(64):
-                pass
-        finally:
-            port.timeout = saved
+        while self._serial.read(64):
+            pass
         self._last_activity = time.monotonic()
 
     # -- RobotiqTransport --------------------------------------------------
