@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Callable, Optional
 
 from omniact_sdk.actions import ResultCode, SkillResult
 from omniact_sdk.errors import SkillFailure
-from omniact_sdk.hal import Pose, SafetyLimitError
+from omniact_sdk.hal import Gripper, Pose, SafetyLimitError
 
 from .kinematics import IKError, mat_to_rotvec, top_down
 from .scene import KIND_ALIASES, ContainerSpec
@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 
     from omniact_sdk.skills import CancelToken
 
-    from .drivers import SimArm, SimGripper
+    from .drivers import SimArm
     from .world import SimWorld
 
 APPROACH_HEIGHT = 0.12  # above the grasp point
@@ -135,7 +135,7 @@ def place_spot(world: "SimWorld", container: ContainerSpec, name: str) -> tuple[
 class PickAndPlaceRun:
     """One execution; ``run()`` returns the SkillResult."""
 
-    def __init__(self, world: "SimWorld", arm: "SimArm", gripper: "SimGripper", item: str, source: str, target: str,
+    def __init__(self, world: "SimWorld", arm: "SimArm", gripper: "Gripper", item: str, source: str, target: str,
                  cancel: Optional["CancelToken"] = None, progress: Optional[Callable[[float, str], None]] = None,
                  skill: str = "pick_and_place") -> None:
         self.world, self.arm, self.gripper = world, arm, gripper
@@ -192,12 +192,19 @@ class PickAndPlaceRun:
         self.arm.move_linear(self._pose(pos, yaw), speed=speed, wait=False)
         self._wait(self._arm_idle, lost=lost)
 
+    @property
+    def _holding_min_width(self) -> float:
+        # a gripper driver other than the sim's (its far end drives these fingers) has no such setting
+        from .drivers import SimGripperConfig
+
+        return getattr(self.gripper.config, "holding_min_width", SimGripperConfig().holding_min_width)
+
     def _holding(self) -> bool:
         st = self.gripper.get_state()
-        return bool(st.holding) or (self.world.gripper.ctl.closing and st.width > self.gripper.config.holding_min_width)
+        return bool(st.holding) or (self.world.gripper.ctl.closing and st.width > self._holding_min_width)
 
     def _lost(self) -> bool:
-        return self.world.gripper.ctl.width <= self.gripper.config.holding_min_width
+        return self.world.gripper.ctl.width <= self._holding_min_width
 
     def _halt(self) -> None:
         self.arm.stop()

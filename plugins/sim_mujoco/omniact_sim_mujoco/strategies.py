@@ -2,7 +2,7 @@
 they step the MuJoCo world themselves and may read the scene):
 
 - ``sim_mujoco.scripted_expert`` runs ``pick_and_place`` with the scripted
-  expert (:mod:`.expert`);
+  expert (:mod:`.expert`) on a sim arm and any gripper in its world;
 - ``sim_mujoco.navigation`` runs ``navigate_to``, stepping the world tick by
   tick so a run is reproducible, announcing the phases perturbations bind to;
 - ``sim_mujoco.segmentation`` runs ``get_observation``: the detector counts
@@ -48,16 +48,18 @@ class ScriptedExpertGrasp(GraspStrategy):
     name = "sim_mujoco.scripted_expert"
 
     def accepts(self, arm: Arm, gripper: Gripper) -> bool:
-        return isinstance(arm, SimArm) and isinstance(gripper, SimGripper)
+        # Any gripper on a sim arm: the sim gripper, or a hardware driver whose far
+        # end drives the world's fingers (the Robotiq RTU stand-in backed by the sim gripper).
+        return isinstance(arm, SimArm) and isinstance(gripper, Gripper)
 
     def pick_and_place(self, arm: Arm, gripper: Gripper, params: PickAndPlaceParams,
                        ctx: SkillContext) -> SkillResult:
         from .expert import PickAndPlaceRun, resolve_item
         from .tabletop import container_of
 
-        assert isinstance(arm, SimArm) and isinstance(gripper, SimGripper)
+        assert isinstance(arm, SimArm)
         world = arm.world
-        if gripper.world is not world:
+        if isinstance(gripper, SimGripper) and gripper.world is not world:
             return SkillResult.failure(ResultCode.UNAVAILABLE,
                                        f"arm {arm.name!r} and gripper {gripper.name!r} are in different worlds")
         source = params.source

@@ -16,3 +16,4 @@ def omniact_register_drivers(register: Callable[..., None]) -> None:
     register("ur5e.arm", "omniact_ur5e.arm:UR5eArm")
     register("ur5e.robotiq_2f85", "omniact_ur5e.robotiq:Robotiq2F85")
     register("ur5e.robotiq_2f85_rtu", "omniact_ur5e.robotiq:Robotiq2F85Rtu")
+    register("ur5e.robotiq_2f85_rtu_peer", "omniact_ur5e.robotiq.peer_device:Robotiq2F85RtuPeer")

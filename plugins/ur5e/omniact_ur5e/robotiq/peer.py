@@ -27,7 +27,7 @@ from collections import deque
 from typing import Any, Optional, Sequence
 
 from . import modbus
-from .fingers import DeviceFingers, FingerModel, SimulatedFingers
+from .fingers import FingerModel
 from .registers import ACTION_REGISTER, REGISTER_COUNT, STATUS_REGISTER, ActionRequest
 
 __all__ = ["ModbusRtuPeer", "main"]
@@ -212,18 +212,6 @@ class ModbusRtuPeer:
         return bytes((fn | 0x80, 1))
 
 
-def _device_backend(driver: str, config: dict[str, Any]) -> Any:
-    from omniact_sdk.plugins import PluginHost, resolve
-
-    drivers = PluginHost().drivers()
-    if driver not in drivers:
-        raise SystemExit(f"unknown driver {driver!r}; known: {', '.join(sorted(drivers))}")
-    device = resolve(drivers[driver])(config, name="fingers")
-    device.configure()
-    device.activate()
-    return device
-
-
 def main(argv: Optional[Sequence[str]] = None) -> int:
     import json
 
@@ -237,22 +225,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--backend-config", default="{}", help="that driver's config as JSON")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    device = None
-    if args.backend:
-        device = _device_backend(args.backend, json.loads(args.backend_config))
-        model: FingerModel = DeviceFingers(device, ack_lag=args.ack_lag)
-    else:
-        model = SimulatedFingers(ack_lag=args.ack_lag, object_at=args.object_at)
+    from .peer_device import Robotiq2F85RtuPeer
+
+    stand_in = Robotiq2F85RtuPeer(dict(link=args.link, slave=args.slave, ack_lag=args.ack_lag, backend=args.backend,
+                                       backend_config=json.loads(args.backend_config), object_at=args.object_at),
+                                  name="robotiq-peer")
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: done.set())
-    with ModbusRtuPeer(model, slave=args.slave, link=args.link) as peer:
-        print(f"Robotiq 2F-85 Modbus RTU peer (slave {args.slave}) on {peer.path} ({peer.tty})", flush=True)
+    with stand_in:
+        peer = stand_in.peer
+        print(f"Robotiq 2F-85 Modbus RTU peer (slave {args.slave}) on {peer.path} ({peer.tty}); "
+              f"fingers: {args.backend or 'simulated'}", flush=True)
         try:
             done.wait()
         except KeyboardInterrupt:
             pass
-    if device is not None:
-        device.shutdown()
     return 0
 
 
