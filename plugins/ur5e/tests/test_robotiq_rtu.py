@@ -170,3 +170,31 @@ def test_holding_the_object_with_the_ack_lag(make_rtu_peer, make_fingers):
         st = g.get_state()
         assert st.holding is True and not st.moving
         assert g.status().current > 0  # the fingers squeeze
+
+
+# -- the peer as one command ---------------------------------------------------------
+
+
+def test_the_peer_runs_as_one_command(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    link = tmp_path / "robotiq-2f85"
+    proc = subprocess.Popen([sys.executable, "-m", "omniact_ur5e.robotiq.peer", "--link", str(link),
+                             "--object-at", "150"], stdout=subprocess.PIPE, text=True)
+    try:
+        banner = proc.stdout.readline()
+        assert str(link) in banner and "slave 9" in banner
+        with Robotiq2F85Rtu(Robotiq2F85RtuConfig(port=str(link))) as g:
+            g.close()
+            assert g.get_state().holding is True
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            rc = proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            rc = proc.wait()
+    assert rc == 0
+    assert not link.exists()  # the link goes with the peer
