@@ -251,6 +251,7 @@ def test_every_bundled_driver_gets_a_strategy_by_configuration_alone(make_plugin
 
 @pytest.mark.parametrize("deployment, offered, not_offered", [
     ("sim_desk.toml", {"pick_and_place", "get_observation"}, {"navigate_to"}),
+    ("sim_desk_rtu.toml", {"pick_and_place", "get_observation"}, {"navigate_to"}),
     ("ur5e_desk.toml", {"pick_and_place"}, {"navigate_to", "get_observation"}),
     ("sim_home.toml", {"navigate_to", "get_observation"}, {"pick_and_place"}),
     ("keenon_home.toml", {"navigate_to"}, {"pick_and_place", "get_observation"}),

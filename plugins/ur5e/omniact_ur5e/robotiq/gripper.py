@@ -58,6 +58,7 @@ class RobotiqGripper(Gripper):
         self._link: Optional[RobotiqTransport] = None
         self._request = ActionRequest()
         self._stopped = threading.Event()
+        self._order = threading.Lock()  # a stop and a move's start never interleave
 
     @abstractmethod
     def _open_link(self) -> RobotiqTransport:
@@ -123,8 +124,9 @@ class RobotiqGripper(Gripper):
             time.sleep(_POLL)
 
     def _go(self, position: int, force: int, wait: bool) -> Status:
-        self._stopped.clear()
-        self._send(ActionRequest(act=True, gto=True, position=position, speed=self.config.speed, force=force))
+        with self._order:
+            self._stopped.clear()
+            self._send(ActionRequest(act=True, gto=True, position=position, speed=self.config.speed, force=force))
         # gOBJ is stale until the gripper echoes this request.
         status = self._wait(lambda s: s.gto and s.echo == position, "acknowledging the request",
                             self.config.ack_timeout, stoppable=True)
@@ -162,10 +164,12 @@ class RobotiqGripper(Gripper):
         return GripperCommand(width=cal.width(target), force=cfg.min_force + grip / 255.0 * (cfg.max_force - cfg.min_force))
 
     def _do_stop(self) -> None:
-        self._stopped.set()
-        if self._link is not None and self._request.act:
-            self._send(ActionRequest(act=True, gto=False, position=self._request.position,
-                                     speed=self._request.speed, force=self._request.force))
+        with self._order:
+            self._stopped.set()
+            req = self._request
+            if self._link is not None and req.act:
+                self._send(ActionRequest(act=True, gto=False, position=req.position, speed=req.speed,
+                                         force=req.force))
 
     def _do_state(self) -> GripperState:
         s = self.link.read()
