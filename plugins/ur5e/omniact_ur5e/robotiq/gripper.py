@@ -22,7 +22,7 @@ from typing import Any, Callable, ClassVar, Optional
 from pydantic import Field
 
 from omniact_sdk.hal import (
-    DeviceConfig, DeviceError, DeviceTimeoutError, Gripper, GripperCommand, GripperConfig, GripperState,
+    DeviceConfig, DeviceError, DeviceNotConnectedError, DeviceTimeoutError, Gripper, GripperCommand, GripperConfig, GripperState,
 )
 
 from .calibration import Calibration
@@ -67,8 +67,6 @@ class RobotiqGripper(Gripper):
     @property
     def link(self) -> RobotiqTransport:
         if self._link is None:
-            from omniact_sdk.hal import DeviceNotConnectedError
-
             raise DeviceNotConnectedError(f"{self.name}: not connected; call configure() first")
         return self._link
 

@@ -24,7 +24,7 @@ import threading
 import time
 import tty
 from collections import deque
-from typing import Any, Optional, Sequence
+from typing import Optional, Sequence
 
 from . import modbus
 from .fingers import FingerModel
@@ -55,6 +55,7 @@ class ModbusRtuPeer:
         self._slave_fd: Optional[int] = None
         self._tty = ""
         self._stop = threading.Event()
+        self._unplug_asked, self._unplugged = threading.Event(), threading.Event()
         self._thread: Optional[threading.Thread] = None
 
     # -- lifecycle ---------------------------------------------------------
@@ -110,7 +111,13 @@ class ModbusRtuPeer:
 
     def unplug(self) -> None:
         """Pull the adapter: the pty goes away under the driver."""
-        self._unplug()
+        if self._thread is None or not self._thread.is_alive():
+            self._unplug()
+            return
+        # The serving thread closes its own fds, so it never reads a number the OS has handed out again.
+        self._unplugged.clear()
+        self._unplug_asked.set()
+        self._unplugged.wait(2.0)
 
     def replug(self) -> None:
         """Plug it back: a new pty, the same ``link``."""
@@ -130,6 +137,11 @@ class ModbusRtuPeer:
         buf = b""
         last = 0.0
         while not self._stop.is_set():
+            if self._unplug_asked.is_set():
+                self._unplug()
+                buf = b""
+                self._unplug_asked.clear()
+                self._unplugged.set()
             master = self._master
             if master is None:
                 time.sleep(0.01)

@@ -5,7 +5,6 @@ reopened on the next request (the adapter was unplugged and plugged back)."""
 
 from __future__ import annotations
 
-import logging
 import threading
 import time
 from typing import Any, Callable, Optional
@@ -18,7 +17,12 @@ from .registers import ACTION_REGISTER, REGISTER_COUNT, STATUS_REGISTER, ActionR
 
 __all__ = ["RtuTransport"]
 
-log = logging.getLogger("omniact.ur5e.robotiq")
+try:  # a vanished tty fails in termios calls too, whose error is no OSError
+    import termios
+
+    _LINK_ERRORS: tuple[type[BaseException], ...] = (OSError, termios.error)
+except ImportError:  # Windows
+    _LINK_ERRORS = (OSError,)
 
 
 def open_serial(port: str, baudrate: int, read_timeout: float) -> Any:
@@ -77,25 +81,23 @@ class RtuTransport:
             if self._serial is None:
                 self._open()
             problems: list[str] = []
-            for attempt in range(self.retries + 1):
-                try:
+            try:
+                for _ in range(self.retries + 1):
                     reply = self._exchange(request, reply_length)
-                except OSError as exc:  # serial.SerialException is an IOError
-                    raise self._drop(f"link lost during {what} ({exc})") from None
-                if not reply:
-                    problems.append("no reply")
-                    continue
-                if len(reply) >= 5 and reply[1] == request[1] | 0x80 and modbus.crc_ok(reply[:5]):
-                    return reply  # an exception answer: not worth a retry, the parser names it
-                if not modbus.crc_ok(reply):
-                    problems.append(f"bad CRC in {reply.hex(' ')}")
+                    if not reply:
+                        problems.append("no reply")
+                        continue
+                    if len(reply) >= 5 and reply[1] == request[1] | 0x80 and modbus.crc_ok(reply[:5]):
+                        return reply  # an exception answer: not worth a retry, the parser names it
+                    if not modbus.crc_ok(reply):
+                        problems.append(f"bad CRC in {reply.hex(' ')}")
+                    elif len(reply) != reply_length:
+                        problems.append(f"{len(reply)} of {reply_length} bytes")
+                    else:
+                        return reply
                     self._settle()
-                    continue
-                if len(reply) != reply_length:
-                    problems.append(f"{len(reply)} of {reply_length} bytes")
-                    self._settle()
-                    continue
-                return reply
+            except _LINK_ERRORS as exc:  # serial.SerialException is an OSError: the adapter went away
+                raise self._drop(f"link lost during {what} ({exc})") from None
             tries = self.retries + 1
             if all(p == "no reply" for p in problems):
                 raise DeviceTimeoutError(f"{self._where()}: no reply to {what} within {self.timeout} s "
