@@ -70,6 +70,26 @@ def test_frame_parsing_rejects_what_is_not_the_answer():
     assert err.value.code == 2
 
 
+def test_the_peer_frames_by_silence_and_answers_what_it_cannot_do_with_an_exception(make_rtu_peer):
+    import time
+
+    import serial
+
+    peer = make_rtu_peer()
+    read = modbus.read_input_registers(9, 0x07D0, 3)
+    with serial.Serial(peer.path, 115200, timeout=0.2) as port:
+        port.write(read[:4])
+        time.sleep(0.05)  # far more than t3.5 (1.75 ms): the slave sees two broken frames
+        port.write(read[4:])
+        assert port.read(11) == b""
+        assert peer.bad_frames == 2
+        port.write(modbus.with_crc(bytes.fromhex("09 06 03 e8 00 01")))  # function 6: a 2F-85 has no such thing
+        reply = port.read(5)
+        assert reply == modbus.with_crc(bytes.fromhex("09 86 01"))
+        port.write(read)
+        assert len(port.read(11)) == 11
+
+
 # -- link faults -------------------------------------------------------------------
 
 
