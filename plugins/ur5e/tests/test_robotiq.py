@@ -10,6 +10,8 @@ import subprocess
 import sys
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from omniact_sdk.errors import MissingExtraError
 from omniact_sdk.hal import DeviceNotConnectedError
@@ -195,3 +197,22 @@ def test_calibration_maps_the_measured_span():
     assert cal.count(0.0) == 228 and cal.count(0.085) == 4
     with pytest.raises(ValueError):
         Calibration(open_count=200, closed_count=100)
+
+
+@given(st.booleans(), st.booleans(), st.booleans(), st.booleans(), st.integers(0, 255), st.integers(0, 255),
+       st.integers(0, 255))
+def test_every_action_request_round_trips(act, gto, atr, ard, position, speed, force):
+    req = ActionRequest(act=act, gto=gto, atr=atr, ard=ard, position=position, speed=speed, force=force)
+    assert ActionRequest.from_bytes(req.to_bytes()) == req
+
+
+@given(st.binary(min_size=2, max_size=32), st.data())  # a Modbus frame is at least 4 bytes
+def test_crc_catches_every_single_bit_error(frame, data):
+    from omniact_ur5e.robotiq import modbus
+
+    sent = modbus.with_crc(frame)
+    assert modbus.crc_ok(sent)
+    bit = data.draw(st.integers(0, 8 * len(sent) - 1))
+    hit = bytearray(sent)
+    hit[bit // 8] ^= 1 << (bit % 8)
+    assert not modbus.crc_ok(bytes(hit))

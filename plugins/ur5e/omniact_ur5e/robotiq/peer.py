@@ -181,7 +181,8 @@ class ModbusRtuPeer:
         if self._corrupt:
             self._corrupt -= 1
             out = out[:-1] + bytes((out[-1] ^ 0x01,))
-        time.sleep(self.reply_delay)
+        # the slave's turnaround, then the reply's time on the wire (the pty itself is instant)
+        time.sleep(self.reply_delay + len(out) * modbus.char_time(self.baudrate))
         self._send(out)
 
     def _send(self, out: bytes) -> None:
