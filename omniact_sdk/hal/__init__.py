@@ -18,7 +18,7 @@ from .device import (
 )
 from .geometry import Box, Pose, Pose2D
 from .gripper import Gripper, GripperCommand, GripperConfig, GripperState
-from .mobile_base import BaseState, MobileBase, MobileBaseConfig, NavStatus
+from .mobile_base import BaseState, MobileBase, MobileBaseConfig, NavFault, NavStatus
 
 __all__ = [
     "Arm", "ArmConfig", "ArmLimits", "ArmState",
@@ -31,7 +31,7 @@ __all__ = [
     "JointCommand", "LinearCommand",
     "LifecycleState",
     "MobileBase", "MobileBaseConfig",
-    "NavStatus",
+    "NavFault", "NavStatus",
     "Pose", "Pose2D",
     "SafetyLimitError",
     "command", "readable",

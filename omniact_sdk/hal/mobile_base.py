@@ -41,6 +41,21 @@ class NavStatus(str, Enum):
         return self is not NavStatus.MOVING
 
 
+class NavFault(str, Enum):
+    """Why a goal ended or was refused, beyond the plain status; each maps to
+    one result code in ``omniact_sdk.physical.navigate_to.FAULT_CODES``."""
+
+    ESTOP = "estop"  # emergency stop latched
+    LOCALIZATION_LOST = "localization_lost"  # the robot does not know where it is
+    CHARGING = "charging"  # locked in charge mode on the dock
+    BATTERY_LOW = "battery_low"  # below the configured minimum
+    REJECTED = "rejected"  # the navigation stack refused the goal
+    PREEMPTED = "preempted"  # someone else's goal or cancel replaced ours
+    ABORTED = "aborted"  # the navigation stack gave up (no path, recoveries exhausted)
+    MISMATCH = "mismatch"  # a result that is not for this goal or this place
+    LINK_LOST = "link_lost"  # the connection to the robot dropped mid-goal
+
+
 class BaseState(BaseModel):
     status: NavStatus
     pose: Pose2D
@@ -48,6 +63,11 @@ class BaseState(BaseModel):
     target: Optional[str] = None
     message: str = ""
     timestamp: float = 0.0
+    goal_id: Optional[str] = None  # the driver's id of the goal this state belongs to
+    fault: Optional[NavFault] = None
+    distance_remaining: Optional[float] = None  # m along the planned path, when the robot reports it
+    battery: Optional[float] = None  # state of charge, 0..1, when known
+    localized: Optional[bool] = None
 
 
 class MobileBase(Device):

@@ -10,12 +10,32 @@ from typing import Any
 from pydantic import Field
 
 from ..actions import ActionType, Domain, ResultCode, SkillResult
-from ..hal import MobileBase, NavStatus, SafetyLimitError
+from ..hal import BaseState, MobileBase, NavFault, NavStatus, SafetyLimitError
 from ..skills import Skill, SkillContext, SkillParams
 from .settings import physical_settings, pick_device
 from .strategies import NavigationStrategy, strategy_book
 
-__all__ = ["DriveToPlace", "NavigateTo", "NavigateToParams"]
+__all__ = ["DriveToPlace", "FAULT_CODES", "NavigateTo", "NavigateToParams", "result_code"]
+
+#: The result code of a goal that ended (or was refused) with a fault; never OK.
+FAULT_CODES: dict[NavFault, ResultCode] = {
+    NavFault.ESTOP: ResultCode.REJECTED,
+    NavFault.LOCALIZATION_LOST: ResultCode.UNAVAILABLE,
+    NavFault.CHARGING: ResultCode.REJECTED,
+    NavFault.BATTERY_LOW: ResultCode.REJECTED,
+    NavFault.REJECTED: ResultCode.REJECTED,
+    NavFault.PREEMPTED: ResultCode.PREEMPTED,
+    NavFault.ABORTED: ResultCode.FAILED,
+    NavFault.MISMATCH: ResultCode.MISMATCH,
+    NavFault.LINK_LOST: ResultCode.UNAVAILABLE,
+}
+
+
+def result_code(state: BaseState) -> ResultCode:
+    """The code of a finished goal: its fault's code, else OK only for ARRIVED."""
+    if state.fault is not None:
+        return FAULT_CODES[state.fault]
+    return ResultCode.OK if state.status is NavStatus.ARRIVED else ResultCode.FAILED
 
 
 class NavigateToParams(SkillParams):
@@ -96,29 +116,56 @@ class DriveToPlace(NavigationStrategy):
         except LookupError as exc:
             return SkillResult.failure(ResultCode.NOT_FOUND, str(exc))
         t0 = time.monotonic()
-        start = base.status().pose
-        total = max(start.distance_to(pose), 1e-3)
-        timeout = max(self.min_timeout, 4 * total / base.config.max_speed)
-        ctx.progress(0.0, "start")
-        state = base.go_to(place, wait=False)
-        while not state.status.done:
-            if ctx.cancel.wait(self.poll):
-                base.cancel()
-                self._settle(base)
-                return SkillResult.failure(ResultCode.CANCELLED, f"navigation to {place} cancelled",
-                                           location=base.status().location)
-            if time.monotonic() - t0 > timeout:
-                base.cancel()
-                self._settle(base)
-                return SkillResult.failure(ResultCode.TIMEOUT, f"did not reach {place} in time")
-            state = base.status()
-            ctx.progress(min(0.99, 1.0 - state.pose.distance_to(pose) / total), "navigate")
+        try:
+            start = base.status().pose
+            total = max(start.distance_to(pose), 1e-3)
+            timeout = max(self.min_timeout, 4 * total / base.config.max_speed)
+            ctx.progress(0.0, "start")
+            state = base.go_to(place, wait=False)
+            remaining0 = state.distance_remaining
+            while not state.status.done:
+                if ctx.cancel.wait(self.poll):
+                    base.cancel()
+                    self._settle(base)
+                    return SkillResult.failure(ResultCode.CANCELLED, f"navigation to {place} cancelled",
+                                               location=base.status().location)
+                if time.monotonic() - t0 > timeout:
+                    base.cancel()
+                    self._settle(base)
+                    return SkillResult.failure(ResultCode.TIMEOUT, f"did not reach {place} in time")
+                state = base.status()
+                ctx.progress(self._progress(state, pose, total, remaining0), "navigate")
+                if remaining0 is None:
+                    remaining0 = state.distance_remaining
+        except (ConnectionError, TimeoutError) as exc:
+            # The link died mid-goal: report it now; the driver stops the base when the link is back.
+            self._try_cancel(base)
+            return SkillResult.failure(ResultCode.UNAVAILABLE, f"lost the base on the way to {place}: {exc}",
+                                       target=place, duration=round(time.monotonic() - t0, 3))
         data: dict[str, Any] = dict(location=state.location, target=place, status=state.status.value,
                                     duration=round(time.monotonic() - t0, 3))
-        if state.status is NavStatus.ARRIVED:
+        if state.fault is not None:
+            data["fault"] = state.fault.value
+        code = result_code(state)
+        if code is ResultCode.OK:
             ctx.progress(1.0, "arrived")
             return SkillResult.success(f"arrived at the {place}", **data)
-        return SkillResult.failure(ResultCode.FAILED, f"navigation {state.status.value}: {state.message}", **data)
+        what = state.fault.value if state.fault is not None else state.status.value
+        return SkillResult.failure(code, f"navigation {what}: {state.message}", **data)
+
+    @staticmethod
+    def _progress(state: BaseState, goal: Any, total: float, remaining0: Any) -> float:
+        """Along the robot's own path when it reports distance remaining, else straight-line."""
+        if state.distance_remaining is not None and remaining0:
+            return max(0.0, min(0.99, 1.0 - state.distance_remaining / remaining0))
+        return max(0.0, min(0.99, 1.0 - state.pose.distance_to(goal) / total))
+
+    @staticmethod
+    def _try_cancel(base: MobileBase) -> None:
+        try:
+            base.cancel()
+        except (ConnectionError, TimeoutError):
+            pass
 
     def _settle(self, base: MobileBase, timeout: float = 2.0) -> None:
         end = time.monotonic() + timeout
