@@ -254,6 +254,7 @@ def test_every_bundled_driver_gets_a_strategy_by_configuration_alone(make_plugin
     ("ur5e_desk.toml", {"pick_and_place"}, {"navigate_to", "get_observation"}),
     ("sim_home.toml", {"navigate_to", "get_observation"}, {"pick_and_place"}),
     ("keenon_home.toml", {"navigate_to"}, {"pick_and_place", "get_observation"}),
+    ("nav2_home.toml", {"navigate_to", "get_observation"}, {"pick_and_place"}),
 ])
 def test_deployments_offer_the_skills_their_devices_serve(run_cli, deployment, offered, not_offered):
     proc = run_cli("skills", "--json", "--config", str(ROOT / "examples" / "deployments" / deployment))
