@@ -244,3 +244,25 @@ def test_navigate_to_runs_on_the_keenon_base_through_the_core_strategy(bridge, m
         assert out.data["location"] == "living_room" and base.status().location == "living_room"
         refused = _navigate(base, "dock", make_plugin_host)  # on the map, not allowed
         assert refused.code is ResultCode.REJECTED
+
+
+def test_navigate_to_and_get_observation_run_on_a_keenon_deployment(bridge, make_plugin_host):
+    """The robot's head camera is a mock here (the bridge carries no video);
+    the skills are the core's, chosen by configuration alone."""
+    pytest.importorskip("numpy")
+    from omniact_sdk.physical import GetObservation, NavigateTo, StrategyBook
+    from omniact_sdk.physical.strategies import STRATEGY_BOOK
+    from omniact_sdk.skills import SkillContext
+    from omniact_sdk.testing.mock_hal import MockCamera, MockCameraConfig
+
+    cam = MockCamera(MockCameraConfig(width=32, height=24), name="head")
+    cam.blobs["umbrella"] = (4, 4, 12, 12, (20, 20, 200))
+    settings = {"skills": {"detector": "color", "detector_options": {"colors": {"umbrella": [20, 20, 200]}}}}
+    with KeenonBase(_config(bridge.url), name="keenon") as base, cam:
+        ctx = SkillContext(devices={"keenon": base, "head": cam}, settings=settings,
+                           resources={STRATEGY_BOOK: StrategyBook.from_host(make_plugin_host("keenon"))})
+        nav, obs = NavigateTo(), GetObservation()
+        went = nav.execute(nav.Params(target_location="entrance"), ctx)
+        seen = obs.execute(obs.Params(target="umbrella"), ctx)
+    assert went.code is ResultCode.OK and went.data["location"] == "entrance"
+    assert seen.code is ResultCode.OK and seen.data["target_visible"] is True
