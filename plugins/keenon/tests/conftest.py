@@ -1,7 +1,7 @@
 """The Keenon stand-in: the package's reference bridge (real HTTP/1.1 on
 loopback) over a simulated point robot that drives straight lines, reports a
 new goal only ``accept_delay`` s after accepting it (as the trial's bridge
-did), and can be put in e-stop, charging, low battery or lost localisation."""
+did), and can be put in e-stop, charging, low battery or lost localisation, or hang."""
 
 from __future__ import annotations
 
@@ -38,6 +38,8 @@ class FakeKeenon(RobotAdapter):
         self.estop_after: Optional[float] = None  # m driven before the e-stop is pressed
         self.driven = 0.0
         self.speeds: list[float] = []
+        self.answering = threading.Event()  # cleared: the bridge hangs on its next status read
+        self.answering.set()
         self.lock = threading.Lock()
         self._t = time.monotonic()
 
@@ -91,6 +93,7 @@ class FakeKeenon(RobotAdapter):
             return was
 
     def snapshot(self) -> RobotSnapshot:
+        self.answering.wait(30)
         with self.lock:
             self._tick()
             return RobotSnapshot(x=self.x, y=self.y, theta=0.0, mode=self.mode, location=self.location,

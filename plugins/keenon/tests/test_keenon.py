@@ -266,3 +266,23 @@ def test_navigate_to_and_get_observation_run_on_a_keenon_deployment(bridge, make
         seen = obs.execute(obs.Params(target="umbrella"), ctx)
     assert went.code is ResultCode.OK and went.data["location"] == "entrance"
     assert seen.code is ResultCode.OK and seen.data["target_visible"] is True
+
+
+def test_a_bridge_that_hangs_mid_goal_gives_unavailable_and_the_robot_is_stopped_when_it_answers(
+        make_bridge, make_plugin_host):
+    import threading
+
+    bridge = make_bridge(speed_scale=0.5)
+    robot = bridge.adapter
+    with KeenonBase(_config(bridge.url, timeout=0.5, reconnect_interval=0.1), name="keenon") as base:
+        hang = threading.Timer(0.3, robot.answering.clear)
+        hang.start()
+        out = _navigate(base, "living_room", make_plugin_host)
+        hang.join()
+        assert out.code is ResultCode.UNAVAILABLE and "no answer" in out.message, out.message
+        assert robot.goal_state == "moving"
+        robot.answering.set()
+        deadline = time.monotonic() + 10
+        while robot.goal_state == "moving" and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert robot.goal_state == "cancelled" and "*" in bridge.cancels

@@ -59,6 +59,8 @@ class Nav2Config(MobileBaseConfig):
     max_position_std: float = Field(default=0.5, gt=0, description="m; AMCL uncertainty above it is 'not localised'")
     arrival_radius: float = Field(default=0.35, gt=0, description="m from the place a success must end within")
     connect_timeout: float = Field(default=5.0, gt=0)
+    feedback_timeout: float = Field(default=5.0, gt=0, description="s without any message from rosbridge during "
+                                                                   "a goal before the link counts as lost")
     localization_wait: float = Field(default=2.0, ge=0, description="s configure waits for the first /amcl_pose")
     behavior_tree: str = Field(default="", description="'' = bt_navigator's default tree")
 
@@ -93,6 +95,7 @@ class _Goal:
     message: str = ""
     distance_remaining: Optional[float] = None
     cancel_requested: bool = False
+    heard: float = 0.0  # monotonic time of the last feedback (or the send)
 
 
 class Nav2Base(MobileBase):
@@ -113,6 +116,7 @@ class Nav2Base(MobileBase):
         self._charging = False
         self._stop_owed = False
         self._amcl_seen = threading.Event()
+        self._heard = time.monotonic()  # last message of any kind from rosbridge
         self.stops_on_reconnect = 0  # how often the link came back with a goal to stop
 
     # -- lifecycle ---------------------------------------------------------------------
@@ -170,6 +174,7 @@ class Nav2Base(MobileBase):
 
     # -- topics (roslibpy's thread) ------------------------------------------------------
     def _on_amcl(self, msg: dict[str, Any]) -> None:
+        self._heard_from_robot()
         pose = msg.get("pose") or {}
         with self._lock:
             self._pose = m.pose_from_msg(pose.get("pose") or {})
@@ -177,6 +182,7 @@ class Nav2Base(MobileBase):
         self._amcl_seen.set()
 
     def _on_battery(self, msg: dict[str, Any]) -> None:
+        self._heard_from_robot()
         with self._lock:
             pct = msg.get("percentage")
             self._battery = None if pct is None or pct != pct else float(pct)  # NaN: unknown
@@ -207,11 +213,13 @@ class Nav2Base(MobileBase):
                 self._goal = goal
                 return
             self._goal = goal
+            self._heard = time.monotonic()
         args = {"pose": m.pose_stamped(pose, self.config.frame_id), "behavior_tree": self.config.behavior_tree}
         goal.id = self._action.send_goal(link.goal(args), lambda r: self._on_result(goal, r),
                                          lambda f: self._on_feedback(goal, f), lambda e: self._on_error(goal, e))
 
     def _on_feedback(self, goal: _Goal, fb: dict[str, Any]) -> None:
+        self._heard_from_robot()
         with self._lock:
             if goal.status is not NavStatus.MOVING:
                 return
@@ -222,6 +230,7 @@ class Nav2Base(MobileBase):
                 goal.distance_remaining = float(fb["distance_remaining"])
 
     def _on_result(self, goal: _Goal, result: Any) -> None:
+        self._heard_from_robot()
         status = getattr(result["status"], "value", result["status"])
         values = result.get("values") or {}
         values = values if isinstance(values, dict) else {"error_msg": str(values)}
@@ -275,20 +284,25 @@ class Nav2Base(MobileBase):
         self._action.cancel_goal(goal.id)
 
     # -- the link --------------------------------------------------------------------------------
-    def _link_lost(self) -> None:
+    def _link_lost(self, why: str = "") -> None:
         with self._lock:
             goal = self._goal
             if goal is not None and goal.status is NavStatus.MOVING:
                 goal.status, goal.fault = NavStatus.FAILED, NavFault.LINK_LOST
-                goal.message = f"lost rosbridge at {self.config.url} on the way to {goal.place}"
+                goal.message = why or f"lost rosbridge at {self.config.url} on the way to {goal.place}"
                 self._stop_owed = True
+
+    def _heard_from_robot(self) -> None:
+        self._heard = time.monotonic()
+        if self._stop_owed:  # a stalled link that flows again: stop what may still be driving
+            self._reconnected()
 
     def _reconnected(self) -> None:
         """The link is back: a goal that was running when it dropped may still be
         driving, and rosbridge no longer knows its id, so cancel every goal."""
         with self._lock:
             owed, self._stop_owed = self._stop_owed, False
-        if owed and self._link is not None:
+        if owed and self._link is not None and self._link.connected:
             srv = self._link.service(f"{self.config.action}/_action/cancel_goal", m.CANCEL_GOAL)
             srv.call(self._link.request(m.cancel_all_request()), callback=lambda _r: None,
                      errback=lambda e: log.warning("%s: cancel after reconnect failed: %s", self.name, e))
@@ -303,6 +317,11 @@ class Nav2Base(MobileBase):
             raise DeviceNotConnectedError(f"{self.name}: rosbridge at {self.config.url} is not connected")
         with self._lock:
             goal, pose = self._goal, self._pose
+            silent = time.monotonic() - self._heard
+            if goal is not None and goal.status is NavStatus.MOVING and silent > self.config.feedback_timeout:
+                # A link that stalls without closing (robot powered off, Wi-Fi gone) reads like one that dropped.
+                self._link_lost(f"no message from rosbridge at {self.config.url} for {silent:.1f} s on the way "
+                                f"to {goal.place}")
             extra: dict[str, Any] = dict(pose=pose, location=self._place_at(pose), timestamp=time.monotonic(),
                                          battery=self._battery, localized=self._localized())
             if goal is None:

@@ -59,7 +59,7 @@ class RosbridgeLink:
         ros = roslibpy.Ros(self.url, transport="asyncio")
         ros.factory.initialDelay = 0.2
         ros.factory.maxDelay = self.max_backoff
-        ros.on("ready", self._ready)
+        ros.on("ready", lambda proto: self._ready(ros))
         ros.on("close", self._close)
         self.ros = ros
         try:
@@ -70,9 +70,9 @@ class RosbridgeLink:
                                           "is rosbridge_server running (ros2 launch rosbridge_server "
                                           "rosbridge_websocket_launch.xml)?") from None
 
-    def _ready(self, _proto: Any) -> None:
+    def _ready(self, ros: Any) -> None:
         if self._closed.is_set():  # a reconnect that raced close(): drop it
-            self.ros.close()
+            ros.close()
             return
         if self._first:
             self._first = False

@@ -10,7 +10,8 @@ Operations served, as ROSBRIDGE_PROTOCOL.md specifies them: ``advertise``,
 ``<action>/_action/cancel_goal``, ``/amcl_pose`` and ``/battery_state``, and
 preemption the way Nav2's action server does it (the older goal is aborted
 with no error). Faults to inject: :attr:`reject_goals`, :attr:`abort_after`,
-:attr:`battery`, :attr:`position_std`, and :meth:`close` mid-goal.
+:attr:`battery`, :attr:`position_std`, :attr:`frozen` (a link that stalls
+without closing), and :meth:`close` mid-goal.
 
     python -m omniact_nav2.loopback --port 9090     # over the MuJoCo home base
 """
@@ -62,6 +63,7 @@ class RosbridgeServer:
         self.abort_after: Optional[float] = None  # s into a goal, abort it with an error code
         self.battery = 0.8
         self.position_std: Optional[float] = 0.05  # None: AMCL publishes nothing
+        self.frozen = False  # a stalled link: nothing is sent, nothing received is acted on
         # what came in, for tests
         self.ops: list[dict[str, Any]] = []
         self.published: dict[str, list[Any]] = {}
@@ -145,6 +147,8 @@ class RosbridgeServer:
                     msg = json.loads(raw)
                 except ValueError:
                     await self._status(ws, "error", "message is not JSON")
+                    continue
+                if self.frozen:
                     continue
                 self.ops.append(msg)
                 await self._dispatch(ws, msg)
@@ -234,6 +238,8 @@ class RosbridgeServer:
         try:
             while True:
                 await asyncio.sleep(self.period)
+                if self.frozen:
+                    continue
                 if goal.preempted:
                     return await self._result(ws, goal.id, m.STATUS_ABORTED, {"error_code": 0, "error_msg": ""})
                 st = await asyncio.to_thread(self.base.status)
@@ -275,6 +281,8 @@ class RosbridgeServer:
         n = 0
         while True:
             await asyncio.sleep(self.period * 2)
+            if self.frozen:
+                continue
             n += 1
             for ws, topics in list(self._subs.items()):
                 for topic in list(topics):

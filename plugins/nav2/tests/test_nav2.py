@@ -219,3 +219,19 @@ def test_a_rosbridge_that_dies_mid_goal_gives_unavailable_and_the_base_is_stoppe
         assert sim_base.status().status is NavStatus.CANCELLED
         assert revived.cancel_all_calls == 1 and base.stops_on_reconnect == 1
         assert sim_base.status().location != "kitchen"
+
+
+def test_a_link_that_stalls_without_closing_gives_unavailable_and_the_base_is_stopped_when_it_flows(
+        rosbridge, places_file, sim_base, make_plugin_host):
+    with Nav2Base(_config(rosbridge.url, places_file, feedback_timeout=0.5), name="base") as base:
+        freezer = threading.Timer(0.3, setattr, (rosbridge, "frozen", True))
+        freezer.start()
+        out = _navigate(base, "kitchen", make_plugin_host)
+        freezer.join()
+        assert out.code is ResultCode.UNAVAILABLE and out.data.get("fault", "link_lost") == "link_lost", out.message
+        assert sim_base.status().status is NavStatus.MOVING
+        rosbridge.frozen = False
+        deadline = time.monotonic() + 10
+        while sim_base.status().status is NavStatus.MOVING and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert sim_base.status().status is NavStatus.CANCELLED and rosbridge.cancel_all_calls == 1
