@@ -10,9 +10,6 @@ from typing import Any, Callable, Iterator
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-pytest.importorskip("roslibpy")
-pytest.importorskip("websockets")
-pytest.importorskip("mujoco")
 
 
 @pytest.fixture

@@ -11,14 +11,17 @@ from typing import Any
 
 import pytest
 
-from omniact_sdk.actions import ResultCode
-from omniact_sdk.errors import ConfigError
-from omniact_sdk.hal import DeviceNotConnectedError, NavFault, NavStatus
-from omniact_sdk.physical.navigate_to import result_code
-from omniact_sdk.testing.hal_contract import MobileBaseContract
+for _needed in ("roslibpy", "websockets", "mujoco"):  # the nav2 test extra
+    pytest.importorskip(_needed)
 
-from omniact_nav2.base import Nav2Base, Nav2Config
-from omniact_nav2.places import load_places
+from omniact_sdk.actions import ResultCode  # noqa: E402
+from omniact_sdk.errors import ConfigError  # noqa: E402
+from omniact_sdk.hal import DeviceNotConnectedError, NavFault, NavStatus  # noqa: E402
+from omniact_sdk.physical.navigate_to import result_code  # noqa: E402
+from omniact_sdk.testing.hal_contract import MobileBaseContract  # noqa: E402
+
+from omniact_nav2.base import Nav2Base, Nav2Config  # noqa: E402
+from omniact_nav2.places import load_places  # noqa: E402
 
 ALLOWED = ["entrance", "living_room", "kitchen", "sofa", "corner_area", "manipulation_station"]
 

@@ -9,7 +9,10 @@ from typing import Any
 
 import pytest
 
-from omniact_sdk.actions import ResultCode
+for _needed in ("roslibpy", "websockets", "mujoco"):  # the nav2 test extra
+    pytest.importorskip(_needed)
+
+from omniact_sdk.actions import ResultCode  # noqa: E402
 
 
 def test_navigate_to_and_get_observation_run_on_the_nav2_base(rosbridge, home_world, make_plugin_host):
