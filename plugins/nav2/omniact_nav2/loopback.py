@@ -308,6 +308,7 @@ class RosbridgeServer:
 def main(argv: Optional[list[str]] = None) -> None:
     """Serve the MuJoCo home base over rosbridge on loopback until Ctrl-C."""
     import argparse
+    import signal
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--host", default="127.0.0.1")
@@ -322,6 +323,11 @@ def main(argv: Optional[list[str]] = None) -> None:
     base.configure()
     base.activate()
     server = RosbridgeServer(base, host=ns.host, port=ns.port).start()
+
+    def _stop(*_: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _stop)  # `kill PID` shuts down as cleanly as Ctrl-C
     print(f"rosbridge v2 loopback over the MuJoCo home base on {server.url} (Ctrl-C stops)")
     try:
         while True:
