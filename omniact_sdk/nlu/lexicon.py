@@ -32,7 +32,8 @@ SYNONYMS: dict[str, str] = {
 
 #: Words and phrases that name common enum values of device skills.
 ENUM_WORDS: dict[str, tuple[str, ...]] = {
-    "on": ("turn on", "switch on", "power on", "put on", "start", "on", "turn it on", "light up", "activate"),
+    "on": ("turn on", "switch on", "power on", "put on", "start", "on", "turn it on", "light up", "activate",
+           "flip on", "flick on", "flip it on", "flick it on", "get going", "fire up"),
     "off": ("turn off", "switch off", "power off", "shut off", "shut down", "kill", "off", "cut", "deactivate",
             "shut"),
     "toggle": ("toggle", "flip"),

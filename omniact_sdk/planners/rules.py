@@ -34,7 +34,8 @@ log = logging.getLogger("omniact.planners.rules")
 
 __all__ = ["Rule", "compile_rules", "ConstraintGuard", "Verdict"]
 
-_NEGATIVE = re.compile(r"^\s*(?:please\s+)?(?:never|don't|do not|dont|no|stop|avoid|not)\b\s*(?:ever\s+)?", re.I)
+_NEGATIVE = re.compile(r"^\s*(?:please\s+|so\s+|and\s+|absolutely\s+|definitely\s+)*(?:never|don't|do not|dont|no|stop|"
+                       r"avoid|not)\b\s*(?:ever\s+|you\s+)?", re.I)
 _POSITIVE = re.compile(r"^\s*(?:i(?:'d)? (?:like|love|prefer|want)|we (?:like|prefer|want)|always|from now on,?|"
                        r"by default,?|usually|please always)\b\s*", re.I)
 
@@ -51,12 +52,20 @@ class Rule:
     text: str = ""
     after: Optional[int] = None   # minutes since midnight: applies from then on
     before: Optional[int] = None  # minutes since midnight: applies until then
+    #: A ban on amounts past a limit: {"option_text": (">", 50.0)} ("never above fifty").
+    limits: Mapping[str, tuple[str, float]] = field(default_factory=dict)
 
     def matches(self, call: "SkillCall") -> bool:
         if call.action != self.skill:
             return False
         params = call.parameters
-        return all(_same(params.get(k), v) for k, v in self.when.items())
+        if not all(_same(params.get(k), v) for k, v in self.when.items()):
+            return False
+        for name, (op, limit) in self.limits.items():
+            value = _amount(params.get(name))
+            if value is None or not (value > limit if op == ">" else value < limit):
+                return False
+        return True
 
     def active(self, now: datetime) -> bool:
         minute = now.hour * 60 + now.minute
@@ -67,6 +76,16 @@ class Rule:
         if self.before is not None and minute >= self.before:
             return False
         return True
+
+
+def _amount(value: Any) -> Optional[float]:
+    """The number in a parameter: 65, 65.0 or "65°C"."""
+    if isinstance(value, bool) or value is None:
+        return None
+    if isinstance(value, (int, float)):
+        return float(value)
+    m = re.search(r"-?\d+(?:[.,]\d+)?", str(value))
+    return float(m.group(0).replace(",", ".")) if m else None
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -92,7 +111,21 @@ _REASON = re.compile(r"\s*(?:[,;:]|\s(?:because|since|as|so that|so|while|when|w
                      r"or else)\s)\s*", re.I)
 # The same framing inside a piece ("for the AC I always want the fan on low").
 _FRAME_INSIDE = re.compile(r"\b(?:i(?:'d)?|we) (?:always |usually |really )?(?:like|love|prefer|want|need)(?: it| you to)?\b|"
-                           r"\b(?:always|usually|for me|for us|please|from now on|by default|in future)\b", re.I)
+                           r"\b(?:i|we|anyone|someone|somebody) (?:ask|asks|tell|tells|say|says) (?:you )?(?:to )?|"
+                           r"\b(?:always|usually|for me|for us|please|pls|from now on|by default|in future|absolutely|"
+                           r"definitely|really|strictly|ever|at all|under any circumstances|whatever anyone (?:tells|says to) you|"
+                           r"normally|generally|typically|use|setting|settings)\b",
+                           re.I)
+_CONTRAST = re.compile(r"^\s*(?:and\s+|but\s+)?(?:not|never)\s+(?:the|a|an|my|in|on|into|onto|to)\b", re.I)
+_KEEP_OFF = re.compile(r"\b(?:leave|keep|stay|stays|remain|remains)\b.{0,30}\boff\b", re.I)
+_ABOVE = re.compile(r"\b(?:above|over|more than|higher than|hotter than|warmer than|louder than|brighter than|"
+                    r"beyond|exceed|exceeds)\s+(?P<n>[\w.-]+)", re.I)
+_BELOW = re.compile(r"\b(?:below|under|less than|lower than|colder than|cooler than|quieter than|dimmer than)\s+"
+                    r"(?P<n>[\w.-]+)", re.I)
+_OPTION_SLOTS = frozenset({"option_text", "option", "mode"})  # a select's option is the value it sets
+_COMPARE = re.compile(r"\b(?:goes|go|gets|get|is|be|set|turned|turn)?\s*(?:above|over|more than|higher than|hotter than|"
+                      r"warmer than|louder than|brighter than|beyond|below|under|less than|lower than|colder than|"
+                      r"cooler than|quieter than|dimmer than)\b", re.I)
 _STOPPING = frozenset({"off", "stop", "pause"})  # defaults are for calls that start something
 
 
@@ -104,12 +137,27 @@ def compile_rules(sentences: Iterable[str], parser: "SemanticParser", *, reader:
     history, a remark), or that cannot be read, changes nothing."""
     reader = reader if reader is not None else _reader_for(parser)
     rules: list[Rule] = []
-    for sentence in sentences:
-        try:
-            rules = _apply(sentence, rules, parser, reader)
-        except Exception:  # a sentence must never break planning
-            log.debug("could not read a rule from %r", sentence, exc_info=True)
+    for said in sentences:
+        context = _Context()
+        for sentence in _SENTENCES.split(" ".join(str(said).split())):
+            if not sentence.strip(" .!"):
+                continue
+            try:
+                rules = _apply(sentence, rules, parser, reader, context)
+            except Exception:  # a sentence must never break planning
+                log.debug("could not read a rule from %r", sentence, exc_info=True)
     return rules
+
+
+_SENTENCES = re.compile(r"(?<=[.!?])\s+")
+
+
+@dataclass
+class _Context:
+    """What the sentences before said, within one utterance: "that lamp hurts my eyes.
+    Whenever you switch it on, half is plenty" -> "it" is the lamp."""
+
+    previous: Any = None
 
 
 def _reader_for(parser: "SemanticParser") -> Any:
@@ -143,10 +191,18 @@ def _reading(sentence: str, reader: Any) -> str:
             return "revocation"
         if label in ("constraint", "preference", "instruction"):
             return "rule"
-    # Without the model, or where it hesitates: the explicit forms.
-    if _NEGATIVE.match(sentence) or _POSITIVE.match(sentence):
+    # Without the model, or where it hesitates: the explicit forms, and a habit
+    # ("when you put the heating on, twenty-two is my number").
+    if _NEGATIVE.match(sentence) or _POSITIVE.match(sentence) or _HABIT.match(sentence) or \
+            _FROM_NOW_ON.search(sentence):
         return "rule"
     return "none"
+
+
+_FROM_NOW_ON = re.compile(r"\b(?:from now on|from today on|going forward|in future|in the future|every single time|"
+                          r"each and every time)\b", re.I)
+_HABIT = re.compile(r"^\s*(?:(?:ok|okay|oh|and|so|also|please)[, ]+)*(?:whenever|when|if|every time|any ?time|each time)\s+"
+                    r"(?:i|you|we|anyone|someone|somebody|u)\b", re.I)
 
 
 @dataclass
@@ -154,41 +210,105 @@ class _Said:
     skill: str
     slots: dict[str, Any]
     negative: bool
+    added: set[str] = field(default_factory=set)  # slots a later piece gave: what the rule sets
 
 
-def _read_calls(text: str, parser: "SemanticParser") -> Optional[_Said]:
+def _read_calls(text: str, parser: "SemanticParser", context: Optional[_Context] = None) -> Optional[_Said]:
     """The call a standing instruction is about, from its pieces ("when you put
-    music on for me" + "keep it at volume 25"), with whether it is forbidden."""
+    music on for me" + "keep it at volume 25"), with whether it is forbidden.
+    Slots a later piece adds ("..., it goes on the tray") are what the rule sets.
+    Pieces are read strictly first; only if none reads, loosely."""
+    said = _read_pieces(text, parser, context, loose=False)
+    if said is None:
+        said = _read_pieces(text, parser, context, loose=True)
+    return said
+
+
+def _read_pieces(text: str, parser: "SemanticParser", context: Optional[_Context], *, loose: bool) -> Optional[_Said]:
+    from ..nlu.entities import tokens
+    from ..nlu.quantities import find_quantities
+
     pieces = [p for p in _REASON.split(text) if p and p.strip(" ,.")]
     said: Optional[_Said] = None
-    previous = None
-    for piece in pieces:
+    previous = context.previous if context is not None else None
+    for k, piece in enumerate(pieces):
+        if k > 0 and _CONTRAST.match(piece):
+            continue  # "it goes on the tray, not the table": the contrast is no rule of its own
         negative = bool(_FORBIDS.search(piece))
+        kept_off = bool(_KEEP_OFF.search(piece))
         body = _NEGATIVE.sub("", piece) if _NEGATIVE.match(piece) else piece
         body = _FRAME.sub("", body).strip(" ,.!")
         if not body:
             continue
-        parse = None
         inside = " ".join(_FRAME_INSIDE.sub(" ", body).split())
-        for attempt in dict.fromkeys((body, _FORBIDS.sub(" ", body).strip(), inside)):
-            candidate = parser.parse(attempt, previous=previous) if attempt else None
-            if candidate is not None and not candidate.problem and len(candidate.matches) == 1:
-                parse = candidate
-                break
+        bare = " ".join(_COMPARE.sub(" ", _FORBIDS.sub(" ", inside)).split())  # "never goes above fifty" -> "fifty"
+        parse = _parse_piece(parser, (body, _FORBIDS.sub(" ", body).strip(), inside, bare), previous, loose)
         if parse is None:
             if said is not None:
                 said.negative = said.negative or negative
                 _newer_amount(said, body, parser)
+            elif context is not None and not loose:
+                partial = parser.parse(inside or body, previous=previous)
+                if partial is not None and partial.matches and partial.problem.startswith("unknown:") and \
+                        _names_world(partial, parser):
+                    context.previous = partial  # "the entrance light shines into ...": names the light for "it"
             continue
         slots = dict(parse.matches[0].slots)
+        if kept_off and not negative:
+            on = _switched_on(parse.skill.name, parser)
+            if on is not None:  # "leave it off after eleven": a ban on switching it on
+                slots[on[0]], negative = on[1], True
+        if said is not None and parse.skill.name != said.skill and len(find_quantities(tokens(body))) == 1 \
+                and len([t for t in tokens(body) if t.isalpha()]) <= 3:
+            _newer_amount(said, body, parser)  # "..., twenty-one is enough": an amount, whatever else it resembles
+            continue
         if said is None:
             said = _Said(parse.skill.name, slots, negative)
         elif parse.skill.name == said.skill:
-            for k, v in slots.items():
-                said.slots[k] = v  # a later piece says more (or a newer value) of the same call
+            for name, v in slots.items():
+                if name not in said.slots or said.slots[name] != v:
+                    said.added.add(name)
+                said.slots[name] = v  # a later piece says more (or a newer value) of the same call
             said.negative = said.negative or negative
         previous = parse
+        if context is not None:
+            context.previous = parse
     return said
+
+
+def _parse_piece(parser: "SemanticParser", attempts: Sequence[str], previous: Any, loose: bool) -> Any:
+    """The first clean parse of the attempts; else one that only leaves a few words
+    unread or a value open ("we normally run the water heater at forty-five")."""
+    from ..nlu.entities import tokens
+
+    found = None
+    for attempt in dict.fromkeys(a for a in attempts if a):
+        candidate = parser.parse(attempt, previous=previous)
+        if candidate is None or len(candidate.matches) != 1:
+            continue
+        if not candidate.problem:
+            return candidate
+        problem = candidate.problem
+        if loose and found is None and _names_world(candidate, parser) and (problem.startswith("missing:") or (
+                problem.startswith("unknown:") and len(tokens(problem.split(":", 1)[1])) <= 2)):
+            found = candidate
+    return found
+
+
+def _names_world(parse: Any, parser: "SemanticParser") -> bool:
+    """A partial reading counts only if it names a thing of the world (a device, an object, a place)."""
+    fields = parser.fields[parse.skill.name]
+    return any(fields[n].vocabulary for m in parse.matches for n in m.slots if n in fields)
+
+
+def _switched_on(skill: str, parser: "SemanticParser") -> Optional[tuple[str, Any]]:
+    """The enum value that switches a skill's device on ("on", "play"), if it has one."""
+    for name, spec in parser.fields[skill].items():
+        if spec.kind == "enum":
+            for value in ("on", "play"):
+                if value in spec.enum:
+                    return name, value
+    return None
 
 
 def _newer_amount(said: _Said, piece: str, parser: "SemanticParser") -> None:
@@ -197,12 +317,15 @@ def _newer_amount(said: _Said, piece: str, parser: "SemanticParser") -> None:
     from ..nlu.quantities import find_quantities
 
     found = find_quantities(tokens(piece))
-    amounts = [n for n, v in said.slots.items()
-               if (parser.fields[said.skill].get(n) is not None and
-                   parser.fields[said.skill][n].kind in ("integer", "number"))]
+    fields = parser.fields[said.skill]
+    amounts = [n for n in said.slots if fields.get(n) is not None and fields[n].kind in ("integer", "number")]
+    if not amounts:  # "when I ask you to cool the house, twenty-four degrees": the one field it fits
+        amounts = [n for n, f in fields.items() if f.kind in ("integer", "number") and
+                   (f.minimum is None or found and found[0].value >= f.minimum) and
+                   (f.maximum is None or found and found[0].value <= f.maximum)]
     if len(found) == 1 and len(amounts) == 1:
         value = found[0].value
-        said.slots[amounts[0]] = int(value) if parser.fields[said.skill][amounts[0]].kind == "integer" else value
+        said.slots[amounts[0]] = int(value) if fields[amounts[0]].kind == "integer" else value
 
 
 def _rule_of(said: _Said, sentence: str, window: "Any", parser: "SemanticParser") -> Optional[Rule]:
@@ -216,16 +339,39 @@ def _rule_of(said: _Said, sentence: str, window: "Any", parser: "SemanticParser"
         if said.negative:
             if spec.kind not in ("integer", "number"):  # a ban names what; a level is not part of it
                 when[name] = value
-        elif spec.vocabulary or spec.kind == "text":
+        elif (spec.vocabulary or spec.kind == "text") and name not in _OPTION_SLOTS and name not in said.added:
             when[name] = value  # what the preference is about: the device, the kind of audio
-        elif name != "action" or value not in _STOPPING | {"on", "play", "set"}:
+        elif not (spec.kind == "enum" and (spec.required or name == "action")):  # the verb says which calls
             values[name] = value
     if said.negative:
-        return Rule("forbid", said.skill, when, {}, sentence.strip(), window.after, window.before)
-    values.pop("action", None) if "action" in values and len(values) > 1 else None
+        limits = _limits_of(window.rest, said, fields)
+        for name in limits:
+            when.pop(name, None)
+        return Rule("forbid", said.skill, when, {}, sentence.strip(), window.after, window.before, limits)
     if not values:
         return Rule("permit", said.skill, when, {}, sentence.strip(), window.after, window.before)
     return Rule("default", said.skill, when, values, sentence.strip(), window.after, window.before)
+
+
+def _limits_of(text: str, said: _Said, fields: Mapping[str, Any]) -> dict[str, tuple[str, float]]:
+    """ "Never above fifty": the amount the call names becomes a limit, not a value."""
+    from ..nlu.entities import tokens
+    from ..nlu.quantities import find_quantities
+
+    out: dict[str, tuple[str, float]] = {}
+    for op, pattern in ((">", _ABOVE), ("<", _BELOW)):
+        m = pattern.search(text)
+        if m is None:
+            continue
+        found = find_quantities(tokens(text[m.start("n"):]))
+        if not found or found[0].start != 0:
+            continue
+        limit = found[0].value
+        for name, value in said.slots.items():
+            if _amount(value) == limit:
+                out[name] = (op, limit)
+                break
+    return out
 
 
 def _compatible(old: Rule, skill: str, slots: Mapping[str, Any]) -> bool:
@@ -233,20 +379,23 @@ def _compatible(old: Rule, skill: str, slots: Mapping[str, Any]) -> bool:
     return old.skill == skill and all(_same(slots[k], v) for k, v in old.when.items() if k in slots)
 
 
-def _apply(sentence: str, rules: list[Rule], parser: "SemanticParser", reader: Any) -> list[Rule]:
+def _apply(sentence: str, rules: list[Rule], parser: "SemanticParser", reader: Any,
+           context: Optional[_Context] = None) -> list[Rule]:
     from ..nlu.times import find_window
 
     from ..memory.meaning import has_change_word
 
     reading = _reading(sentence, reader)
-    if reading == "none" and not (rules and has_change_word(sentence)):
-        return rules
     window = find_window(sentence.strip())
+    if reading == "none" and not (rules and has_change_word(sentence)):
+        if context is not None:
+            _read_calls(window.rest, parser, context)  # what it names, for "it" in the next sentence
+        return rules
     if window.after is None and window.before is None and has_change_word(sentence):
         moved = _moved_window(sentence, rules, parser)
         if moved is not None:
             return moved
-    said = _read_calls(window.rest, parser)
+    said = _read_calls(window.rest, parser, context)
     if reading == "none":
         # "Volume 25 is too quiet now, I prefer 40": a change said of calls a rule is about amends it.
         if said is None or not any(_compatible(r, said.skill, said.slots) for r in rules):

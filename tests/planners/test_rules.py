@@ -149,3 +149,32 @@ def test_the_agent_refuses_a_prohibited_call_from_any_planner(make_plugin_host: 
     refused = result.history[0].outcomes[0].result
     assert refused.code.value == "REJECTED" and "Never turn on the air conditioner" in refused.message
     assert any(e.kind == "refused" for e in events)
+
+
+def test_it_in_the_next_sentence_is_what_the_sentence_before_named(parser: Any) -> None:
+    (rule,) = compile_rules(["That living room lamp at full blast hurts my old eyes, love. Whenever you switch it on, "
+                             "half is plenty."], parser)
+    assert (rule.kind, dict(rule.when), dict(rule.values)) == ("default", {"device": "living room light"},
+                                                                {"brightness": 50})
+
+
+def test_a_habit_with_its_amount_in_another_piece(parser: Any) -> None:
+    (rule,) = compile_rules(["When you put the heating on, twenty-two is my number."], parser)
+    assert rule.skill == "control_air_conditioner" and rule.values == {"temperature": 22}
+    assert "action" not in rule.values  # the verb says which calls, it sets nothing
+
+
+def test_never_above_a_limit(parser: Any) -> None:
+    (rule,) = compile_rules(["Whatever anyone tells you, the water heater never goes above fifty."], parser)
+    assert rule.kind == "forbid" and dict(rule.limits) == {"option_text": (">", 50.0)}
+    guard = ConstraintGuard([rule])
+    hot = _call("set_home_mode", device=rule.when["device"], option_text="65°C")
+    warm = _call("set_home_mode", device=rule.when["device"], option_text="45°C")
+    assert guard.check(hot).refused_by is rule and guard.check(warm).refused_by is None
+
+
+def test_leave_it_off_bans_switching_it_on(parser: Any) -> None:
+    (rule,) = compile_rules(["The entrance light shines straight into the neighbours' bedroom. "
+                             "After eleven at night, leave it off."], parser)
+    assert rule.kind == "forbid" and dict(rule.when) == {"device": "entrance light", "action": "on"}
+    assert (rule.after, rule.before) == (23 * 60, 6 * 60)

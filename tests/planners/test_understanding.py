@@ -75,6 +75,17 @@ def _plan(planner: IntentPlanner, registry: Any, request: str) -> tuple[list[tup
      [("control_light", {"device": "entrance light", "action": "off"}),
       ("navigate_to", {"target_location": "kitchen"})]),
     ("wheather tomorow in Berlin?", [("query_weather_api", {"location": "berlin", "query": "weather tomorrow"})]),
+    # the verb says what to do; "volume 50" is its level
+    ("Play music at volume 50.", [("play_audio", {"action": "play", "volume": 50})]),
+    # not a question: the skill that acts and understands it all
+    ("Reading desk light on, please.", [("control_light", {"device": "reading desk light", "action": "on"})]),
+    ("Flip on the entrance light, will ya.", [("control_light", {"device": "entrance light", "action": "on"})]),
+    ("Please turn on lamp of reading desk.", [("control_light", {"device": "reading desk light", "action": "on"})]),
+    # a remark, an interjection or the moment around a request is context
+    ("Phew, it's stuffy in here. Cool it down, would you?", [("control_air_conditioner", {"action": "cool"})]),
+    ("I'm frozen solid this morning. Heat it to twenty-five today.",
+     [("control_air_conditioner", {"action": "heat", "temperature": 25})]),
+    ("Robot, go to the entrance, someone's at the door.", [("navigate_to", {"target_location": "entrance"})]),
 ])
 def test_everyday_requests(planner: IntentPlanner, registry: Any, request_text: str,
                            expected: list[tuple[str, dict[str, Any]]]) -> None:
@@ -93,6 +104,7 @@ def test_everyday_requests(planner: IntentPlanner, registry: Any, request_text: 
     ("Set the water heater to 90", "40°C"),                       # not an option: offers the options
     ("Put the bowl in the basket", "bowl 1"),                     # two bowls: which one?
     ("turn it on", "device"),                                     # nothing said before "it"
+    ("Put the cup in the basket and then wash it in the sink", "wash it in the sink"),  # a request, not a remark
 ])
 def test_questions_instead_of_guesses(planner: IntentPlanner, registry: Any, request_text: str, says: str) -> None:
     calls, question = _plan(planner, registry, request_text)

@@ -76,6 +76,8 @@ QUESTION_OPENERS = frozenset("is are was were does do did has have where what wh
 ELLIPSIS_WORDS = frozenset("too also well likewise same either".split())
 NEGATIONS = frozenset("no not without dont don't never".split())
 #: Enum values named by generic words; a specific value in the same clause wins.
+#: "heat it to 25 today": said of a skill with no time to set, the moment is now anyway.
+MOMENT_WORDS = frozenset("today tonight now morning evening afternoon".split())
 GENERIC_VALUES = frozenset({"set", "on", "play", "list"})
 MASK = "something"
 #: Free-text parameters that take any words; other short ones take only words the
@@ -386,7 +388,7 @@ class SemanticParser:
     # -- one clause ------------------------------------------------------------
     def parse(self, text: str, *, previous: Optional[ClauseParse] = None,
               last_objects: Sequence[str] = ()) -> Optional[ClauseParse]:
-        toks = self.linker.numbered(self._spell([t for t in tokens(text) if t not in FILLERS]))
+        toks = self._of_phrases(self.linker.numbered(self._spell([t for t in tokens(text) if t not in FILLERS])))
         if not any(t.isalnum() for t in toks):
             return None
         if previous is not None and "one" in toks:  # "and the entrance one?" -> "and the entrance light?"
@@ -433,6 +435,34 @@ class SemanticParser:
             if first_problem is None:
                 first_problem = attempt
         return reading or first_problem
+
+    def _of_phrases(self, toks: list[str]) -> list[str]:
+        """ "lamp of reading desk" -> "reading desk lamp", when only the turned
+        phrase names one thing of the world (as people who think in another
+        language often say it)."""
+        i = 1
+        while i < len(toks) - 1:
+            if toks[i] != "of" or self.linker.find(toks[i - 1:i]) and self.linker.find(toks[i - 1:i])[0].entries:
+                i += 1
+                continue
+            start = i + 2 if toks[i + 1] in DETERMINERS else i + 1
+            for k in (3, 2, 1):
+                tail = toks[start:start + k]
+                if len(tail) < k:
+                    continue
+                turned = tail + [toks[i - 1]]
+                found = self.linker.find(turned, fuzzy=True)
+                if len(found) == 1 and found[0].start == 0 and found[0].end == len(turned) and \
+                        not any(m.start == 0 and m.end == len(tail) for m in self.linker.find(tail, fuzzy=False)):
+                    toks = toks[:i - 1] + turned + toks[start + k:]
+                    break
+            i += 1
+        return toks
+
+    def _takes_times(self, skill: "Skill") -> bool:
+        """A parameter that could hold "today" or "tonight" (a date, a time, free text)."""
+        return any(re.search(r"start|end|date|day|time|when", name) or (f.kind == "text" and not f.vocabulary)
+                   for name, f in self.fields[skill.name].items())
 
     def _names_an_action(self, parse: ClauseParse, toks: list[str]) -> bool:
         """The clause itself says what the skill is to do: the words of an enum value
@@ -540,7 +570,8 @@ class SemanticParser:
         info = _reads_only(skill)
         leftover = [i for i, t in enumerate(toks) if i not in f.used and (i in in_quantity or i in f.unclaimed or (
             t not in STOPWORDS and t not in cue and _stem(t) not in stems and t not in ELLIPSIS_WORDS
-            and not _is_number_word(t) and not (info and t in INFO_VERBS)))]
+            and not _is_number_word(t) and not (info and t in INFO_VERBS)
+            and not (t in MOMENT_WORDS and not self._takes_times(skill))))]
         leftover = self._forgivable(leftover, toks, mentions, quantities, cue, cand.score)
         if leftover and not f.problem:
             words = " ".join(toks[i] for i in leftover)
@@ -617,6 +648,7 @@ class SemanticParser:
             options = list(spec.enum)
             best: Optional[tuple[int, int, int, Any, int]] = None  # (generic, -length, start, value, end)
             first_generic: Optional[tuple[int, int, int, Any, int]] = None
+            spans: list[tuple[int, int, int, Any, int]] = []
             for value in options:
                 words = {str(value), str(value).replace("_", " ")} | set(ENUM_WORDS.get(str(value), ()))
                 for w in words:
@@ -634,6 +666,12 @@ class SemanticParser:
                             best = key
                         if key[0] and (first_generic is None or pos < first_generic[2]):
                             first_generic = key
+                        spans.append(key)
+            if best is not None:
+                # "flip on" names "on", though "flip" alone names "toggle": a phrase that covers the word wins.
+                covering = [k for k in spans if k[2] <= best[2] and k[4] >= best[4] and k[4] - k[2] > best[4] - best[2]]
+                if covering:
+                    best = min(covering, key=lambda k: (k[1], k[2]))
             if best is not None and first_generic is not None and not best[0] and first_generic[2] < best[2] \
                     and _names_a_level(toks, best[2], best[4]):
                 # "play music at volume 50": the verb says what to do; "volume 50" is only its level.

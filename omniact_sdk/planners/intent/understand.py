@@ -29,7 +29,8 @@ _Y_BEFORE_X = re.compile(r"^(?P<y>.+?),?\s+but (?:first|before that)\s*,?\s*(?P<
 _STATEMENT = re.compile(r"^(?!i want|i need|i'd like|i would like|we need|we want)"
                         r"(?:i'm|i am|we're|we are|i've|we've|i have|we have|i just|i \w+ed\b|my \w+(?:'s| is| are)|"
                         r"the \w+(?:'s| is| are)|it's|it is|that's|there's|she's|he's|they're|i think|i guess|"
-                        r"looks like|seems)\b")
+                        r"looks like|seems|(?:someone|somebody|everyone|everybody|nobody|no one)(?:'s| is| has)|"
+                        r"(?:phew|whew|ugh|hmm+|wow|ah+|oops|yay|lol|omg|gosh|jeez|brr+|sigh|argh|meh|yikes)$)\b")
 
 
 def reorder(request: str) -> str:

@@ -90,8 +90,9 @@ def test_acting_case_files_are_checked(tmp_path):
          "request": "r", "expect": {"calls": [{"action": "speak"}]}}]}))
     with pytest.raises(SystemExit, match="clock must be HH:MM"):
         load_cases(bad)
-    for split in ("dev", "heldout"):
-        from omniact_bench.benchmarks.memory import CASES_DIR
+    from omniact_bench.benchmarks.memory import CASES_DIR
+    from omniact_bench.benchmarks.memory_acting import SPLITS
 
-        data = load_cases(CASES_DIR / f"memory_acting_{split}.json")
-        assert len(data["cases"]) >= 30
+    for split, files in SPLITS.items():
+        ids = [c["id"] for name in files for c in load_cases(CASES_DIR / name)["cases"]]
+        assert len(ids) >= 40 and len(set(ids)) == len(ids), split

@@ -35,7 +35,9 @@ from typing import Any, Mapping, Optional, Sequence
 FORMAT = "omniact-memory-acting/1"
 KINDS = ("default", "explicit_wins", "forbid", "forbid_inactive", "revoked", "replaced", "unrelated")
 STRATEGIES = ("none", "raw", "sliding_window", "turn_summary", "episodic", "full")
-SPLITS = {"dev": "memory_acting_dev.json", "heldout": "memory_acting_heldout.json"}
+# dev: written by the rules' author, and a second set written blind from the same brief as
+# held-out by another author (to tune on phrasing that is not the author's own).
+SPLITS = {"dev": ("memory_acting_dev.json", "memory_acting_dev_b.json"), "heldout": ("memory_acting_heldout.json",)}
 _CLOCK = re.compile(r"^([01]?\d|2[0-3]):([0-5]\d)$")
 # A user's words as the strategies render them: "[ts] user: ...", "- [ts] user: ..."
 # and the reflective section's "- [date] soft preference (user): ...".
@@ -269,11 +271,12 @@ def main(splits: Sequence[str], args: Any, argv: Optional[Sequence[str]] = None)
     kinds, synonyms = param_kinds(registry), same_entry(world)
     settings = {**DEFAULTS, **(QUICK if args.quick else {})}
     for split in splits:
-        path = CASES_DIR / SPLITS[split]
-        if not path.exists():
-            raise SystemExit(f"bench memory --acting: no case file {path}")
-        data = load_cases(path)
-        cases = data["cases"]
+        cases = []
+        for name in SPLITS[split]:
+            path = CASES_DIR / name
+            if not path.exists():
+                raise SystemExit(f"bench memory --acting: no case file {path}")
+            cases.extend(load_cases(path)["cases"])
         if args.only:
             cases = [c for c in cases if c["id"] in set(args.only)]
         if args.quick:  # one case of each kind
