@@ -234,7 +234,7 @@ class DurableReader:
 
     def read_all(self, utterance: str) -> list[Reading]:
         """A reading per sentence; a sentence whose aside is durable is kept whole."""
-        out = []
+        out: list[Reading] = []
         for sentence in _SENTENCE.split(" ".join(utterance.split())):
             if len(_WORD.findall(sentence.lower())) < 3:
                 continue
@@ -244,9 +244,19 @@ class DurableReader:
                 (r for r in readings if r.durable), None)
             if found is None:
                 out.append(readings[0])
-            else:  # keep the whole sentence: its other clauses give the rule its context
-                out.append(Reading(sentence, found.label, found.score, readings[0].vector))
+                continue
+            text, vector = sentence, readings[0].vector
+            if out and not out[-1].revocation and _BACK_REFERENCE.search(sentence):
+                # "That lamp hurts my eyes. Whenever you switch it on, half is plenty": the rule
+                # keeps the sentence that says what "it" is.
+                text = f"{out[-1].text} {sentence}"
+                vector = self.encoder.encode([text])[0] if self.uses_model else vector
+                out.pop()
+            out.append(Reading(text, found.label, found.score, vector))  # the whole sentence: its context
         return out
+
+
+_BACK_REFERENCE = re.compile(r"\b(?:it|its|it's|them|that one|this one|there|those ones)\b", re.I)
 
 
 def load_weights() -> dict[str, Any]:
