@@ -183,7 +183,8 @@ class Agent:
                 memory_text, memory_tokens = self._memory_context(request)
                 context = PlanningContext(request=request, registry=registry, memory_context=memory_text,
                                           observation=self._observation(), history=history, world=world,
-                                          step_number=number)
+                                          step_number=number,
+                                          extra={"standing": guard.standing} if guard is not None else {})
                 step: PlannerStep = self.planner.next_step(context)
                 self._record(PlannerStepEvent.from_step(step))
                 result.steps = number

@@ -492,6 +492,17 @@ class ConstraintGuard:
         self.rules = list(rules)
         self.clock = clock or datetime.now
 
+    def standing(self, skill: str, params: Mapping[str, Any]) -> dict[str, Any]:
+        """What the active defaults give a call of ``skill`` with these parameters so far
+        (for a planner to fill a value the request leaves open before it asks)."""
+        now = self.clock()
+        out: dict[str, Any] = {}
+        for rule in self.rules:
+            if rule.kind == "default" and rule.skill == skill and rule.active(now) and \
+                    all(_same(params.get(k), v) for k, v in rule.when.items()):
+                out.update({k: v for k, v in rule.values.items() if k not in params})
+        return out
+
     def check(self, call: "SkillCall", *, said: Iterable[str] = ()) -> Verdict:
         now = self.clock()
         verdict = Verdict(call=call)

@@ -178,3 +178,22 @@ def test_leave_it_off_bans_switching_it_on(parser: Any) -> None:
                              "After eleven at night, leave it off."], parser)
     assert rule.kind == "forbid" and dict(rule.when) == {"device": "entrance light", "action": "on"}
     assert (rule.after, rule.before) == (23 * 60, 6 * 60)
+
+
+def test_a_standing_default_fills_what_the_planner_would_ask_for(parser: Any) -> None:
+    from omniact_sdk.planners.base import PlanningContext
+    from omniact_sdk.planners.intent import IntentPlanner
+
+    from .test_understanding import WORLD
+
+    (rule,) = compile_rules(["When I ask you to move my pillbox, it goes on the tray, not the table."], parser)
+    assert (dict(rule.when), dict(rule.values)) == ({"item_name": "pillbox"}, {"target": "tray"})
+    guard = ConstraintGuard([rule])
+    planner = IntentPlanner(world=WORLD)
+    asked = planner.next_step(PlanningContext(request="Move my pillbox", registry=parser.registry, world=WORLD))
+    assert asked.needs_human_input  # without the rule: where to?
+    planner.reset()
+    step = planner.next_step(PlanningContext(request="Move my pillbox", registry=parser.registry, world=WORLD,
+                                             extra={"standing": guard.standing}))
+    assert [(c.action, c.parameters.get("item_name"), c.parameters.get("target")) for c in step.calls] == [
+        ("pick_and_place", "pillbox", "tray")]

@@ -225,7 +225,14 @@ class IntentPlanner:
             self.reset()
             self._request = context.request
             self._world = {k: list(v) for k, v in (context.world or self.world).items()}
-            self._plan = self.parse(context.request, context.registry, self._world)
+            semantic = self.semantic(context.registry, self._world)
+            if semantic is not None:  # the standing instructions the agent's guard holds, for this request
+                semantic.standing = context.extra.get("standing")
+            try:
+                self._plan = self.parse(context.request, context.registry, self._world)
+            finally:
+                if semantic is not None:
+                    semantic.standing = None
         plan = self._plan
         if plan.questions:
             reply = str(context.extra.get("user_reply") or "").strip()

@@ -348,6 +348,8 @@ class SemanticParser:
         self.excluded = {name: {n: excluded_names(f.vocabulary, self.world) for n, f in fs.items()}
                          for name, fs in self.fields.items()}
         self.located = _pairs(self.world.get("located", []))
+        #: Values standing instructions give a call (skill, slots so far) -> {slot: value}; set per request.
+        self.standing: Optional[Any] = None
         self._vocab_words: Optional[set[str]] = None
         self._by_length: dict[int, list[str]] = {}
         self.options = {k: [o.strip() for o in v.split(";") if o.strip()]
@@ -578,6 +580,12 @@ class SemanticParser:
             f.problem = f"unexplained: {words}"
             f.unknown = _span_text(toks, leftover)
         missing = [n for n, s in specs.items() if s.required and n not in f.slots]
+        if missing and self.standing is not None and not f.problem:
+            # "put my pillbox away" after "my pillbox goes on the tray": a standing instruction says it.
+            for name, value in self.standing(skill.name, dict(f.slots)).items():
+                if name in missing:
+                    f.slots[name] = value
+            missing = [n for n, s in specs.items() if s.required and n not in f.slots]
         if missing and not f.problem:
             f.problem = f"missing: {missing[0]}"
         # An acting skill must be told something: "it's so noisy" is no request to play.
