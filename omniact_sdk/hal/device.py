@@ -33,6 +33,7 @@ __all__ = [
     "Device",
     "DeviceConfig",
     "DeviceError",
+    "DeviceFaultError",
     "DeviceNotConnectedError",
     "DeviceStateError",
     "DeviceTimeoutError",
@@ -68,6 +69,11 @@ class DeviceNotConnectedError(DeviceError, ConnectionError):
 
 class DeviceTimeoutError(DeviceError, TimeoutError):
     """The device did not answer or finish in time."""
+
+
+class DeviceFaultError(DeviceError):
+    """The device stopped itself (a protective stop, an emergency stop, a fault):
+    motion ended short of the target; the driver's ``recover()`` says how it resumes."""
 
 
 class SafetyLimitError(DeviceError, ValueError):

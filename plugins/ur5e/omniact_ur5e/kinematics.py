@@ -38,22 +38,43 @@ def _rotvec(r: Matrix) -> tuple[float, float, float]:
     angle = math.acos(cos)
     if angle < 1e-9:
         return (0.0, 0.0, 0.0)
-    if math.pi - angle < 1e-6:
-        # Near 180 degrees the off-diagonal formula is unstable: use the diagonal.
-        x = math.sqrt(max(0.0, (r[0][0] + 1) / 2))
-        y = math.copysign(math.sqrt(max(0.0, (r[1][1] + 1) / 2)), r[0][1] or 1.0)
-        z = math.copysign(math.sqrt(max(0.0, (r[2][2] + 1) / 2)), r[0][2] or 1.0)
-        return (x * angle, y * angle, z * angle)
+    if math.pi - angle < 1e-3:
+        # Near 180 degrees sin(angle) -> 0: take the axis from the symmetric part,
+        # B = (R + I) / 2 = k k^T. Its largest-diagonal column is k times |k_i|, so
+        # the signs of the other components are right relative to that one.
+        b = [[(r[i][j] + (1.0 if i == j else 0.0)) / 2.0 for j in range(3)] for i in range(3)]
+        i = max(range(3), key=lambda n: b[n][n])
+        norm = math.sqrt(max(b[i][i], 1e-18))
+        axis = [b[j][i] / norm for j in range(3)]
+        scale = math.sqrt(sum(v * v for v in axis))
+        return tuple(v / scale * angle for v in axis)  # type: ignore[return-value]
     k = angle / (2 * math.sin(angle))
     return (k * (r[2][1] - r[1][2]), k * (r[0][2] - r[2][0]), k * (r[1][0] - r[0][1]))
 
 
-def forward_kinematics(joints: Sequence[float]) -> Pose:
-    """Tool-flange pose in the base frame for six joint angles (rad)."""
+def _pose_matrix(pose: Sequence[float]) -> Matrix:
+    x, y, z, rx, ry, rz = pose
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    t: Matrix = [[1.0 if i == j else 0.0 for j in range(4)] for i in range(4)]
+    if angle > 1e-12:
+        kx, ky, kz = rx / angle, ry / angle, rz / angle
+        c, s, v = math.cos(angle), math.sin(angle), 1 - math.cos(angle)
+        t[0][:3] = [c + kx * kx * v, kx * ky * v - kz * s, kx * kz * v + ky * s]
+        t[1][:3] = [ky * kx * v + kz * s, c + ky * ky * v, ky * kz * v - kx * s]
+        t[2][:3] = [kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v]
+    t[0][3], t[1][3], t[2][3] = x, y, z
+    return t
+
+
+def forward_kinematics(joints: Sequence[float], tcp: Sequence[float] = (0.0,) * 6) -> Pose:
+    """Pose of the TCP (``tcp``: its offset from the flange, as given to ``setTcp``;
+    zero: the flange) in the controller's base frame for six joint angles (rad)."""
     if len(joints) != 6:
         raise ValueError(f"UR5e has 6 joints, got {len(joints)}")
     t: Matrix = [[1.0 if i == j else 0.0 for j in range(4)] for i in range(4)]
     for q, d, a, alpha in zip(joints, D, A, ALPHA):
         t = _mul(t, _dh(q, d, a, alpha))
+    if any(tcp):
+        t = _mul(t, _pose_matrix(tcp))
     rx, ry, rz = _rotvec(t)
     return Pose(x=t[0][3], y=t[1][3], z=t[2][3], rx=rx, ry=ry, rz=rz)

@@ -8,7 +8,6 @@ import random
 import socket
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -19,9 +18,6 @@ from omniact_sdk.testing.hal_contract import GripperContract
 from omniact_ur5e.arm import RTDE_PORT, UR5eArm, UR5eConfig
 from omniact_ur5e.kinematics import forward_kinematics
 from omniact_ur5e.robotiq import Robotiq2F85, Robotiq2F85Config
-
-sys.path.insert(0, str(Path(__file__).parent))
-from fake_urcap import FakeGripper, FakeURCap  # noqa: E402
 
 
 def _loopback_host() -> str:
@@ -38,6 +34,45 @@ def test_forward_kinematics_base_rotation_is_a_yaw():
     a, b = forward_kinematics([0.0] * 6), forward_kinematics([math.pi / 2] + [0.0] * 5)
     assert math.hypot(a.x, a.y) == pytest.approx(math.hypot(b.x, b.y), abs=1e-9)
     assert b.z == pytest.approx(a.z, abs=1e-9)
+
+
+def _rotation(pose):
+    rx, ry, rz = pose.rx, pose.ry, pose.rz
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    k = [v / angle for v in (rx, ry, rz)]
+    c, s, v = math.cos(angle), math.sin(angle), 1 - math.cos(angle)
+    return [[c + k[0] * k[0] * v, k[0] * k[1] * v - k[2] * s, k[0] * k[2] * v + k[1] * s],
+            [k[1] * k[0] * v + k[2] * s, c + k[1] * k[1] * v, k[1] * k[2] * v - k[0] * s],
+            [k[2] * k[0] * v - k[1] * s, k[2] * k[1] * v + k[0] * s, c + k[2] * k[2] * v]]
+
+
+@pytest.mark.parametrize("q", [(0.0, -math.pi / 2, 0.0, -math.pi / 2, 0.0, 0.0),
+                               (0.3, -1.2, 1.0, -1.4, -1.57, 0.2), (0.0, -1.9, 1.9, -1.571, -1.571, 0.0)])
+def test_rotation_vector_reproduces_the_rotation(q):
+    """Near 180 degrees the old axis formula got the sign of a component wrong:
+    at q=(0,-pi/2,0,-pi/2,0,0) it said axis (0,1,1); the rotation is about (0,1,-1)."""
+    import omniact_ur5e.kinematics as kin
+
+    t = [[1.0 if i == j else 0.0 for j in range(4)] for i in range(4)]
+    for qi, d, a, alpha in zip(q, kin.D, kin.A, kin.ALPHA):
+        t = kin._mul(t, kin._dh(qi, d, a, alpha))
+    got = _rotation(forward_kinematics(q))
+    for i in range(3):
+        assert got[i] == pytest.approx(t[i][:3], abs=1e-6)
+
+
+def test_workspace_limits_the_tcp_not_the_flange():
+    """With a 2F-85 the fingertips are 15 cm below the flange: a joint target whose
+    flange stays above the table but whose TCP goes through it is refused."""
+    box = {"workspace": {"min": (-0.9, -0.9, 0.0), "max": (0.9, 0.9, 1.0)}}
+    q = [0.0, -1.9, 1.9, -1.571, -1.571, 0.0]
+    flange_z = forward_kinematics(q).z
+    lift = [0.0, -1.9, 1.9 - 0.0, -1.571, -1.571, 0.0]
+    bare = UR5eArm(UR5eConfig(host="127.0.0.1", limits=box))
+    tool = UR5eArm(UR5eConfig(host="127.0.0.1", limits=box, tcp=(0, 0, flange_z + 0.05, 0, 0, 0)))
+    bare.check_joints(lift)  # flange above the table
+    with pytest.raises(SafetyLimitError, match="workspace"):
+        tool.check_joints(lift)
 
 
 def test_joint_targets_checked_against_workspace_before_connecting():
@@ -85,10 +120,8 @@ def test_plugin_registers_drivers_without_heavy_imports(make_plugin_host):
 
 
 @pytest.fixture
-def urcap():
-    server = FakeURCap()
-    yield server
-    server.close()
+def urcap(make_fake_urcap):
+    return make_fake_urcap()
 
 
 class TestRobotiqOverURCap(GripperContract):
@@ -97,18 +130,15 @@ class TestRobotiqOverURCap(GripperContract):
         return lambda: Robotiq2F85(Robotiq2F85Config(host="127.0.0.1", port=urcap.port), name="gripper")
 
 
-def test_grasp_detects_object():
-    server = FakeURCap(FakeGripper(object_at=150))
-    try:
-        with Robotiq2F85(Robotiq2F85Config(host="127.0.0.1", port=server.port)) as g:
-            g.open()
-            sent = g.close(force=100)
-            assert sent.width == 0.0 and sent.force == pytest.approx(100, abs=1.0)  # as quantised on the wire
-            state = g.get_state()
-            assert state.holding is True
-            assert 0.0 < state.width < g.config.max_width
-    finally:
-        server.close()
+def test_grasp_detects_object(make_fake_urcap):
+    server = make_fake_urcap(object_at=150)
+    with Robotiq2F85(Robotiq2F85Config(host="127.0.0.1", port=server.port)) as g:
+        g.open()
+        sent = g.close(force=100)
+        assert sent.width == 0.0 and sent.force == pytest.approx(100, abs=1.0)  # as quantised on the wire
+        state = g.get_state()
+        assert state.holding is True
+        assert 0.0 < state.width < g.config.max_width
 
 
 def test_unreachable_gripper_is_a_connection_error():

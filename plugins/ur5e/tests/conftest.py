@@ -1,18 +1,54 @@
-"""A stand-in for the Robotiq URCap socket server (the gripper and UR
-controller cannot exist here). It speaks the real ASCII protocol on loopback
-and moves the fingers at a finite speed, stopping on a simulated object."""
+"""Fixtures: the UR controller emulator (``omniact-ursim``, its own process;
+ur_rtde's constructors hold the GIL) and a minimal in-process URCap socket
+stand-in for driver-only gripper tests."""
 
 from __future__ import annotations
 
 import socketserver
 import threading
 import time
+from typing import Callable, Iterator
+
+import pytest
+
+from omniact_ur5e.ursim.launch import URSim, start_ursim
+
+# Fast, still realistic: the unlock delay and gripper activation are shortened, nothing else.
+FAST = ("--unlock-delay", "0.3", "--activation-time", "0.1")
+
+
+@pytest.fixture
+def make_ursim() -> Iterator[Callable[..., URSim]]:
+    made: list[URSim] = []
+
+    def factory(*args: str) -> URSim:
+        sim = start_ursim(args=(*FAST, *args))
+        made.append(sim)
+        return sim
+
+    yield factory
+    for sim in made:
+        sim.close()
+
+
+@pytest.fixture
+def ursim(make_ursim: Callable[..., URSim]) -> URSim:
+    return make_ursim()
+
+
+@pytest.fixture(scope="module")
+def shared_ursim() -> Iterator[URSim]:
+    sim = start_ursim(args=FAST)
+    yield sim
+    sim.close()
 
 
 class FakeGripper:
+    """Registers of a gripper that acknowledges at once (no lag): for driver-only checks."""
+
     def __init__(self, object_at: int | None = None) -> None:
-        self.regs = {"ACT": 0, "GTO": 0, "STA": 0, "POS": 0, "PRE": 0, "SPE": 255, "FOR": 150, "OBJ": 3}
-        self.object_at = object_at  # finger position where an object blocks closing
+        self.regs = {"ACT": 0, "GTO": 0, "STA": 0, "POS": 0, "PRE": 0, "SPE": 255, "FOR": 150, "OBJ": 3, "FLT": 0}
+        self.object_at = object_at
         self.lock = threading.Lock()
         self._last = time.monotonic()
 
@@ -25,7 +61,7 @@ class FakeGripper:
         if not (r["STA"] == 3 and r["GTO"]):
             return
         goal, pos = r["PRE"], r["POS"]
-        step = max(1, int(dt * 800))  # about 0.3 s from open to closed
+        step = max(1, int(dt * 800))
         if pos == goal:
             r["OBJ"] = 3
             return
@@ -70,3 +106,17 @@ class FakeURCap:
     def close(self) -> None:
         self.server.shutdown()
         self.server.server_close()
+
+
+@pytest.fixture
+def make_fake_urcap() -> Iterator[Callable[..., FakeURCap]]:
+    made: list[FakeURCap] = []
+
+    def factory(object_at: int | None = None) -> FakeURCap:
+        server = FakeURCap(FakeGripper(object_at))
+        made.append(server)
+        return server
+
+    yield factory
+    for s in made:
+        s.close()
