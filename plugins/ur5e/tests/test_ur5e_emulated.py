@@ -151,15 +151,20 @@ def test_stop_decelerates_firmly(ursim):
 
 
 def test_stop_from_another_thread_does_not_race_the_move_handshake(ursim, arm):
+    """ur_rtde's sendCommand has no lock: a stopJ written while a moveJ handshake
+    is in flight can be overwritten in input_int_register_0 and never run, though
+    stopJ returns True. Every stop() must reach the controller."""
+    n = 30
+    before = ursim.state()["commands"].get("34", 0)
     done = {"moves": 0, "stops": 0}
 
     def mover():
-        for i in range(15):
+        for i in range(n):
             arm.move_joints(FAR if i % 2 else HOME, speed=1.0, wait=False)
             done["moves"] += 1
 
     def stopper():
-        for _ in range(15):
+        for _ in range(n):
             arm.stop()
             done["stops"] += 1
 
@@ -169,7 +174,8 @@ def test_stop_from_another_thread_does_not_race_the_move_handshake(ursim, arm):
     for t in threads:
         t.join(60)
     assert not any(t.is_alive() for t in threads), done
-    assert done == {"moves": 15, "stops": 15}
+    assert done == {"moves": n, "stops": n}
+    assert ursim.state()["commands"].get("34", 0) - before == n, "a stopJ was lost"
     arm.move_joints(HOME)  # the handshake is still in step
     assert arm.get_state().joints == pytest.approx(HOME, abs=0.01)
 
