@@ -272,7 +272,9 @@ class UR5eArm(Arm):
             # keeps its last value, so check safety before believing it.
             if r.isProtectiveStopped() or r.isEmergencyStopped() or r.getSafetyMode() != 1:
                 raise self._fault(doing)
-            if not c.isProgramRunning():
+            if not c.isProgramRunning():  # the control connection can see this a cycle before RTDE receive
+                if not self._settled_safety().normal:
+                    raise self._fault(doing)
                 raise DeviceFaultError(f"{self.name}: {doing}: the RTDE control script stopped; call recover()")
             if c.getAsyncOperationProgress() < 0:  # >= 0 while an async move runs
                 return

@@ -40,12 +40,17 @@ def _rotvec(r: Matrix) -> tuple[float, float, float]:
         return (0.0, 0.0, 0.0)
     if math.pi - angle < 1e-3:
         # Near 180 degrees sin(angle) -> 0: take the axis from the symmetric part,
-        # B = (R + I) / 2 = k k^T. Its largest-diagonal column is k times |k_i|, so
-        # the signs of the other components are right relative to that one.
-        b = [[(r[i][j] + (1.0 if i == j else 0.0)) / 2.0 for j in range(3)] for i in range(3)]
+        # (R + R^T)/2 = cos I + (1 - cos) k k^T. The largest-diagonal column of k k^T
+        # is k times |k_i|, so the other components' signs are right relative to it.
+        b = [[((r[i][j] + r[j][i]) / 2.0 - (cos if i == j else 0.0)) / (1.0 - cos) for j in range(3)]
+             for i in range(3)]
         i = max(range(3), key=lambda n: b[n][n])
         norm = math.sqrt(max(b[i][i], 1e-18))
         axis = [b[j][i] / norm for j in range(3)]
+        # Short of exactly 180 degrees, the antisymmetric part (2 sin(angle) k) still tells k from -k.
+        w = (r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1])
+        if sum(a * c for a, c in zip(axis, w)) < 0:
+            axis = [-v for v in axis]
         scale = math.sqrt(sum(v * v for v in axis))
         return tuple(v / scale * angle for v in axis)  # type: ignore[return-value]
     k = angle / (2 * math.sin(angle))

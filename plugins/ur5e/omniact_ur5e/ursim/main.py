@@ -35,11 +35,17 @@ PERIOD = 0.002  # 500 Hz, the e-Series controller's cycle
 class Emulator:
     def __init__(self, host: str = "127.0.0.1", port_offset: int = 0, control_port: int = 0,
                  options: Optional[Options] = None, silent: str = "", ack_lag: float = 0.02,
-                 activation_time: float = 0.5) -> None:
+                 activation_time: float = 0.5, world: str = "", seed: int = 0) -> None:
         self.host = host
         self.ctrl = Controller(options)
         self.world = KinematicWorld()
-        self.gripper = GripperModel(ack_lag=ack_lag, activation_time=activation_time, obstacle=self._obstacle)
+        self.desk: Any = None
+        if world == "tabletop":
+            from .mujoco_world import MujocoDesk
+
+            self.desk = MujocoDesk(seed)
+        self.gripper = GripperModel(ack_lag=ack_lag, activation_time=activation_time, obstacle=self._obstacle,
+                                    fingers=self.desk)
         read = reader(self.ctrl)
         self.rtde = RTDEServer(host, RTDE + port_offset, self.ctrl, read, silent_after_version=silent == "rtde")
         self.dashboard = DashboardServer(host, DASHBOARD + port_offset, self.ctrl, silent=silent == "dashboard")
@@ -69,9 +75,17 @@ class Emulator:
             self.periods.append(dt)
             if len(self.periods) > 5000:
                 del self.periods[:2500]
-            self.ctrl.step(min(dt, 4 * PERIOD) * speed)
+            sim_dt = min(dt, 4 * PERIOD) * speed
+            q_before = self.ctrl.q.copy()
+            self.ctrl.step(sim_dt)
+            if self.desk is not None:
+                with self.ctrl.lock:
+                    q_after = self.ctrl.q.copy()
+                self.desk.step(q_before, q_after, sim_dt)
+                if self.desk.collision:
+                    self.ctrl.protective_stop(self.desk.collision)
             with self.gripper.lock:
-                self.gripper.tick(now, min(dt, 4 * PERIOD) * speed)
+                self.gripper.tick(now, sim_dt)
                 opening = self.gripper.regs["PRE"] < self.gripper.pos - 0.5 and self.gripper.regs["GTO"] == 1
                 self.world.update(tcp_of(self.ctrl), self.gripper.holding(), opening)
             self.rtde.push(now)
@@ -117,7 +131,9 @@ class Emulator:
             out = c.snapshot()
             with self.gripper.lock:
                 out["gripper"] = dict(self.gripper.regs, width=self.gripper.width())
-            out["items"] = self.world.snapshot()
+            out["items"] = self.desk.items() if self.desk is not None else self.world.snapshot()
+            if self.desk is not None:
+                out["tracking_error"] = self.desk.tracking_error
             out["loop"] = self.loop_stats()
             return out
         if op == "protective_stop":
@@ -150,6 +166,8 @@ class Emulator:
         for s in (self.rtde, self.dashboard, self.urcap, *self.scripts):
             s.close()
         self.control.close()
+        if self.desk is not None:
+            self.desk.close()
 
 
 def main(argv: Optional[list[str]] = None) -> int:
@@ -161,12 +179,15 @@ def main(argv: Optional[list[str]] = None) -> int:
     ap.add_argument("--floor-z", type=float, default=None, help="TCP below this z is a collision (protective stop)")
     ap.add_argument("--ack-lag", type=float, default=0.02, help="s before the gripper echoes a new position (PRE)")
     ap.add_argument("--activation-time", type=float, default=0.5, help="s the gripper takes to activate")
+    ap.add_argument("--world", choices=("", "tabletop"), default="",
+                    help="tabletop: the MuJoCo desk of sim_mujoco (collisions, physical fingers and objects)")
+    ap.add_argument("--seed", type=int, default=0, help="scene seed of --world")
     ap.add_argument("--silent", choices=("", "rtde", "dashboard"), default="",
                     help="fault mode: this server accepts (RTDE: answers the version) and then never answers")
     args = ap.parse_args(argv)
     emu = Emulator(args.host, args.port_offset, args.control_port,
                    Options(unlock_delay=args.unlock_delay, floor_z=args.floor_z), silent=args.silent,
-                   ack_lag=args.ack_lag, activation_time=args.activation_time)
+                   ack_lag=args.ack_lag, activation_time=args.activation_time, world=args.world, seed=args.seed)
     # One line a launcher waits for: where everything listens.
     print("URSIM READY " + json.dumps({"host": args.host, **emu.ports}), flush=True)
     threading.Thread(target=_exit_on_stdin_close, args=(emu,), daemon=True).start()

@@ -33,10 +33,13 @@ def matrix_to_rotvec(m: np.ndarray) -> np.ndarray:
         return np.zeros(3)
     if angle > math.pi - 1e-3:
         # Near 180 degrees: the axis is the column of (R + I)/2 with the largest norm (sign-consistent).
-        b = (m + np.eye(3)) / 2.0
+        b = ((m + m.T) / 2.0 - cos * np.eye(3)) / (1.0 - cos)  # = k k^T
         i = int(np.argmax(np.diag(b)))
         axis = b[:, i] / math.sqrt(max(b[i, i], 1e-12))
         axis /= np.linalg.norm(axis)
+        w = np.array([m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]])
+        if float(axis @ w) < 0:  # short of exactly 180 degrees the antisymmetric part tells k from -k
+            axis = -axis
         return axis * angle
     w = np.array([m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]])
     return w * (angle / (2 * math.sin(angle)))

@@ -16,7 +16,7 @@ import socket
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 # Robotiq fault codes (gFLT)
 FLT_NONE, FLT_ACTION_DELAYED, FLT_NOT_ACTIVATED, FLT_OVERCURRENT = 0x00, 0x05, 0x07, 0x0E
@@ -43,9 +43,13 @@ class GripperModel:
     regs: dict = field(default_factory=lambda: {"ACT": 0, "GTO": 0, "ATR": 0, "ADR": 0, "MOD": 0, "STA": 0,
                                                 "OBJ": 0, "FLT": 0, "POS": 0, "PRE": 0, "SPE": 0, "FOR": 0,
                                                 "LBP": 0, "LRD": 0, "LBL": 0, "LGN": 0, "MSC": 0})
+    # MuJoCo fingers (``command_fingers(width, force)``, ``finger_width()``, ``finger_speed()``,
+    # ``holding()``); None: the fingers are kinematic and ``obstacle`` stops them
+    fingers: Any = None
     pos: float = float(OPEN_COUNT)
     _requested: Optional[tuple[int, float]] = None  # (position, time acknowledged)
     _activating_until: float = 0.0
+    _commanded_at: float = 0.0
     lock: threading.Lock = field(default_factory=threading.Lock)
 
     def set(self, var: str, value: int, now: float) -> None:
@@ -81,6 +85,10 @@ class GripperModel:
             self._requested = None
             if r["GTO"] and r["STA"] == 3:
                 r["OBJ"] = 0
+                self._commanded_at = now
+        if self.fingers is not None:
+            self._tick_physical(now)
+            return
         if not (r["STA"] == 3 and r["GTO"]):
             r["POS"] = round(self.pos)
             return
@@ -103,6 +111,28 @@ class GripperModel:
                     r["OBJ"] = 0
                 elif r["OBJ"] != 2:
                     r["OBJ"] = 0
+        r["POS"] = round(self.pos)
+
+    def _tick_physical(self, now: float) -> None:
+        r, f = self.regs, self.fingers
+        if r["STA"] == 3 and r["GTO"]:
+            goal = min(max(r["PRE"], OPEN_COUNT), CLOSED_COUNT)
+            force = 20.0 + r["FOR"] / 255.0 * 215.0  # 2F-85: 20-235 N
+            target = count_to_width(goal)
+            if goal == CLOSED_COUNT:
+                target = 0.0  # closing "all the way": the force limit, not the set-point, grips
+            f.command_fingers(target, force)
+            self.pos = width_to_count(f.finger_width())
+            at_goal = abs(self.pos - goal) < 2.0
+            if r["OBJ"] == 0 and now - self._commanded_at > 0.05 and f.finger_speed() < 0.002:
+                # Stalled: on an object if both pads touch one (MuJoCo contacts), else at the end of travel.
+                if f.holding() and not at_goal:
+                    r["OBJ"] = 2 if goal > self.pos else 1
+                else:
+                    r["OBJ"] = 3
+                    self.pos = float(goal) if goal in (OPEN_COUNT, CLOSED_COUNT) else self.pos
+        else:
+            self.pos = width_to_count(f.finger_width())
         r["POS"] = round(self.pos)
 
     def width(self) -> float:

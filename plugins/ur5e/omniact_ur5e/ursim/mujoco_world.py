@@ -1,0 +1,121 @@
+"""The MuJoCo desk behind the emulator (``--world tabletop``): the arm follows
+the controller's joint positions (UR's servo loop is stiff: the arm is
+position-driven here), the fingers and the objects are physical. What it
+gives the controller: collisions of the arm with the desk (a protective
+stop), and where the fingers stop on an object (the gripper's OBJ and POS).
+
+Frames: the simulation's arm base is ROS ``base_link``; the UR controller's
+base frame is that frame turned 180 degrees about z, so a point (x, y, z) in
+the simulation is (-x, -y, z) for the controller. Joint angles are the same.
+The flange frames coincide (the same rotation); the simulation's ``tcp`` site
+is 0.145 m along the flange's z (``setTcp([0, 0, 0.145, 0, 0, 0])``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+import numpy as np
+
+TO_CONTROLLER = np.diag([-1.0, -1.0, 1.0])  # sim base_link -> UR base (rotation by pi about z)
+
+
+class MujocoDesk:
+    def __init__(self, seed: int = 0) -> None:
+        import mujoco
+
+        from omniact_sim_mujoco.world import SimWorld
+
+        self.mujoco = mujoco
+        self.world = SimWorld.tabletop(seed)
+        w, m = self.world, self.world.model
+        self.qadr = w.arm.ctl.qadr
+        self.dadr = w.arm.ctl.dadr
+        base = m.body("ur5e_base").id
+        fingers = {m.body(f"finger_{s}").id for s in ("left", "right")} if _has_body(m, "finger_left") else set()
+        self.arm_geoms: set[int] = set()
+        self.robot_geoms: set[int] = set()
+        for g in range(m.ngeom):
+            b = int(m.geom_bodyid[g])
+            if _descends(m, b, base):
+                self.robot_geoms.add(g)
+                if not any(_descends(m, b, f) for f in fingers):
+                    self.arm_geoms.add(g)
+        self._last_cmd: Optional[tuple[float, float]] = None
+        self.collision = ""
+        self.tracking_error = 0.0
+
+    # -- stepping ------------------------------------------------------------------
+    def step(self, q0: np.ndarray, q1: np.ndarray, dt: float) -> None:
+        """Advance the desk by ``dt`` while the arm goes from ``q0`` to ``q1``
+        (interpolated per physics step, so the fingers carry what they hold)."""
+        w = self.world
+        m, d = w.model, w.data
+        with w.lock:
+            n = max(1, round(dt / m.opt.timestep))
+            qd = (q1 - q0) / (n * m.opt.timestep)
+            for i in range(1, n + 1):
+                q = q0 + (q1 - q0) * (i / n)
+                d.ctrl[w.arm.ctl.act] = q
+                w.gripper.ctl.update(float(d.time))
+                self.mujoco.mj_step(m, d)
+            self.tracking_error = float(np.max(np.abs(d.qpos[self.qadr] - q1)))
+            self.collision = self._arm_collision()
+
+    def _arm_collision(self) -> str:
+        w = self.world
+        m, d = w.model, w.data
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if a in self.arm_geoms and b not in self.robot_geoms and c.dist < -0.002:
+                    other = w.object_of_body(int(m.geom_bodyid[b])) or m.body(int(m.geom_bodyid[b])).name or "the desk"
+                    return f"C153: collision of {m.geom(a).name or 'an arm link'} with {other}"
+        return ""
+
+    # -- the fingers -------------------------------------------------------------------
+    def command_fingers(self, width: float, force: float) -> None:
+        if self._last_cmd == (width, force):
+            return
+        self._last_cmd = (width, force)
+        with self.world.lock:
+            self.world.gripper.ctl.command(width, force, float(self.world.data.time))
+
+    def finger_width(self) -> float:
+        return self.world.gripper.ctl.width
+
+    def finger_speed(self) -> float:
+        return self.world.gripper.ctl.speed
+
+    def holding(self) -> Optional[str]:
+        with self.world.lock:
+            return self.world.gripper.held_object()
+
+    # -- what tests may read (evaluation only) ------------------------------------------
+    def items(self) -> list[dict[str, Any]]:
+        w = self.world
+        out = []
+        with w.lock:
+            for name in w.object_names():
+                pos, _ = w.object_pose(name)
+                out.append({"name": name, "position": (TO_CONTROLLER @ pos).round(4).tolist(), "where": w.where(name)})
+        return out
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def _has_body(m: Any, name: str) -> bool:
+    try:
+        m.body(name)
+        return True
+    except KeyError:
+        return False
+
+
+def _descends(m: Any, body: int, ancestor: int) -> bool:
+    while body > 0:
+        if body == ancestor:
+            return True
+        body = int(m.body_parentid[body])
+    return ancestor == 0
