@@ -57,8 +57,18 @@ def stream_rate(host: str, seconds: float) -> dict[str, Any]:
 
 
 def move_round_trip(arm: Any, n: int) -> dict[str, Any]:
+    """Verified: command -> RTDE shows the target; the motion itself is 2*sqrt(d/a)."""
     home = list(arm.get_state().joints)
     times: list[float] = []
+    handshake: list[float] = []
+    for i in range(n):
+        target = list(home)
+        target[0] += 0.05 if i % 2 == 0 else 0.0
+        t0 = time.perf_counter()
+        arm.move_joints(target, speed=1.0, wait=False)  # the register handshake only
+        handshake.append((time.perf_counter() - t0) * 1e3)
+        arm.wait_until_stopped(5.0)
+        time.sleep(0.05)
     for i in range(n):
         target = list(home)
         target[0] += 0.05 if i % 2 == 0 else 0.0
@@ -68,7 +78,8 @@ def move_round_trip(arm: Any, n: int) -> dict[str, Any]:
         dt = (time.perf_counter() - t0) * 1e3
         if max(abs(a - b) for a, b in zip(got, target)) < 0.01:
             times.append(dt)
-    return _row(times)
+    profile_ms = 2 * (0.05 / arm.config.joint_acceleration) ** 0.5 * 1e3
+    return {"verified": _row(times), "handshake": _row(handshake), "motion_profile_ms": profile_ms}
 
 
 def stop_latency(arm: Any, sim: Any, n: int) -> dict[str, Any]:
@@ -119,7 +130,9 @@ def main() -> int:
     print(f"RTDE stream     {s['packages_seen_per_s']:.0f} packages/s seen by ur_rtde, gap p50 "
           f"{s['gap_ms']['p50']:.2f} ms p95 {s['gap_ms']['p95']:.2f} ms max {s['gap_ms']['max']:.2f} ms")
     m = out["movej_verified_ms"]
-    print(f"moveJ 0.05 rad  verified round trip p50 {m['p50']:.1f} ms p95 {m['p95']:.1f} ms (n={m['n']})")
+    print(f"moveJ 0.05 rad  verified round trip p50 {m['verified']['p50']:.1f} ms p95 {m['verified']['p95']:.1f} ms "
+          f"(n={m['verified']['n']}; the motion profile alone is {m['motion_profile_ms']:.1f} ms); "
+          f"command handshake p50 {m['handshake']['p50']:.2f} ms p95 {m['handshake']['p95']:.2f} ms")
     st = out["stop"]
     print(f"stop()          onset->stopped p50 {st['onset_to_stopped_ms']['p50']:.1f} ms p95 "
           f"{st['onset_to_stopped_ms']['p95']:.1f} ms, coast p50 {st['coast_rad']['p50']:.3f} rad "
