@@ -12,7 +12,6 @@ controller's base frame (x and y negated, see ``omniact_ur5e.ursim.mujoco_world`
 
 from __future__ import annotations
 
-import math
 import os
 
 import pytest
@@ -22,48 +21,11 @@ pytest.importorskip("omniact_sim_mujoco")
 os.environ.setdefault("MUJOCO_GL", "egl")
 pytestmark = pytest.mark.sim
 
-SEED = 0
-WIDTH, HEIGHT = 320, 240
-# the scene's catalogue colours (omniact_sim_mujoco's scene calibration lists them)
-COLORS = {"pillbox": [242, 140, 26], "cup": [217, 51, 64]}
-
-
-def _flip(v):
-    return [-v[0], -v[1], v[2]]
-
-
-def calibration(world):
-    import numpy as np
-
-    m, d = world.model, world.data
-    cid = m.camera("front").id
-    rot = d.cam_xmat[cid].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])  # OpenCV camera axes -> sim base
-    rot = np.diag([-1.0, -1.0, 1.0]) @ rot  # sim base_link -> UR base
-    pos = _flip(d.cam_xpos[cid].tolist())
-    f = (HEIGHT / 2) / math.tan(math.radians(float(m.cam_fovy[cid])) / 2)
-    place = {c.name: c for c in world.scene.containers}
-    tray, basket = place["tray"], place["basket"]
-    return {
-        "camera": "front",
-        "intrinsics": {"fx": f, "fy": f, "cx": WIDTH / 2, "cy": HEIGHT / 2},
-        "camera_to_base": [list(rot[i]) + [pos[i]] for i in range(3)] + [[0.0, 0.0, 0.0, 1.0]],
-        "surface_z": 0.06,  # where the ray through the cup's visible centroid meets the cup's axis
-        "grasp_z": 0.04,
-        "approach_height": 0.1,
-        "lift_height": 0.2,
-        "tool_rotation": (math.pi, 0.0, 0.0),
-        "grip_force": 60.0,
-        "places": {"table": {"x": -0.45, "y": 0.0, "z": 0.06, "radius": 0.3},
-                   "tray": {"x": -tray.x, "y": -tray.y, "z": 0.07, "radius": 0.15},
-                   "basket": {"x": -basket.x, "y": -basket.y, "z": 0.11, "radius": 0.15}},
-    }
-
-
 @pytest.mark.xfail(strict=False, reason=(
     "today's Robotiq driver polls OBJ right after SET POS; with the gripper's real acknowledgement lag "
     "(PRE follows POS ~20 ms later) the stale OBJ=3 ends close() at once with holding=False, so the skill "
     "reports 'closed on nothing'. The driver fix (wait for PRE == POS) is issue 22's; remove this mark then."))
-def test_pick_and_place_over_ur_rtde_and_the_urcap_socket(make_ursim, make_plugin_host):
+def test_pick_and_place_over_ur_rtde_and_the_urcap_socket(make_ursim, make_plugin_host, desk):
     from omniact_sim_mujoco.drivers import SimCamera, SimCameraConfig
     from omniact_sim_mujoco.world import SimWorld
 
@@ -75,22 +37,22 @@ def test_pick_and_place_over_ur_rtde_and_the_urcap_socket(make_ursim, make_plugi
     from omniact_ur5e.arm import UR5eArm, UR5eConfig
     from omniact_ur5e.robotiq import Robotiq2F85, Robotiq2F85Config
 
-    sim = make_ursim("--world", "tabletop", "--seed", str(SEED))
-    world = SimWorld.tabletop(SEED)
+    sim = make_ursim("--world", "tabletop", "--seed", str(desk.seed))
+    world = SimWorld.tabletop(desk.seed)
     arm = UR5eArm(UR5eConfig(host=sim.host, tcp=(0.0, 0.0, 0.145, 0.0, 0.0, 0.0), payload=0.925,
                              default_tcp_speed=0.25, tcp_acceleration=1.5,
                              limits={"workspace": {"min": (-0.8, -0.7, 0.0), "max": (0.8, 0.7, 0.8)}}), name="arm")
     gripper = Robotiq2F85(Robotiq2F85Config(host=sim.host, port=sim.ports["urcap"]), name="gripper")
-    cam = SimCamera(SimCameraConfig(camera="front", width=WIDTH, height=HEIGHT), name="front", world=world)
+    cam = SimCamera(SimCameraConfig(camera="front", width=desk.width, height=desk.height), name="front", world=world)
     devices = {"arm": arm, "gripper": gripper, "front": cam}
     try:
         for dev in devices.values():
             dev.configure()
             dev.activate()
         ctx = SkillContext(devices=devices,
-                           settings={"skills": {"detector": "color", "detector_options": {"colors": COLORS, "tolerance": 50},
+                           settings={"skills": {"detector": "color", "detector_options": {"colors": desk.colors, "tolerance": 50},
                                                 "pick_and_place": "calibrated_grasp"},
-                                     "calibrated_grasp": calibration(world)},
+                                     "calibrated_grasp": desk.calibration(world)},
                            resources={STRATEGY_BOOK: StrategyBook.from_host(make_plugin_host())})
         skill = PickAndPlace()
         result = skill.execute(skill.Params(item_name="cup", source="table", target="basket"), ctx)
