@@ -6,6 +6,9 @@ the stop latency (``stop()`` called mid-move -> RTDE shows every joint still).
 
     python benchmarks/ursim.py [--quick] [--out benchmarks/results]
 
+Without ``--quick`` it also times the fast visual monitor halting pick_and_place
+on the MuJoCo desk (``--world tabletop``): onset -> anomaly -> arm still over RTDE.
+
 Prints a table and writes ``ursim.json``. Numbers are for this machine, with
 the emulator in kinematic mode; a real UR5e's controller runs its loop in
 hard real time and decelerates by its own dynamics.
@@ -107,6 +110,86 @@ def stop_latency(arm: Any, sim: Any, n: int) -> dict[str, Any]:
             "deceleration": arm.config.stop_deceleration}
 
 
+def monitor_halt(n: int) -> dict[str, Any]:
+    """The fast visual monitor halts pick_and_place mid-approach on the MuJoCo desk:
+    onset (the cup pushed aside in the cameras' view) -> anomaly -> every joint still over RTDE."""
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import rtde_receive
+    from omniact_sim_mujoco.calibration import scene_calibration
+    from omniact_sim_mujoco.drivers import SimCamera, SimCameraConfig
+    from omniact_sim_mujoco.world import SimWorld
+
+    from omniact_sdk.engine import Executor
+    from omniact_sdk.monitors.fast import FastMonitor
+    from omniact_sdk.physical import PickAndPlace, StrategyBook
+    from omniact_sdk.physical.strategies import STRATEGY_BOOK
+    from omniact_sdk.plugins import PluginHost
+    from omniact_sdk.skills import SkillRegistry
+    from omniact_ur5e.arm import UR5eArm, UR5eConfig
+    from omniact_ur5e.robotiq import Robotiq2F85, Robotiq2F85Config
+    from omniact_ur5e.ursim.launch import start_ursim
+    from omniact_ur5e.ursim.mujoco_world import COLORS, HEIGHT, WIDTH, desk_calibration
+
+    detected, stopped, preempted = [], [], 0
+    book = StrategyBook.from_host(PluginHost(autoload=False, only=[], builtins=True, environ={}))
+    for _ in range(n):
+        with start_ursim(args=["--world", "tabletop", "--activation-time", "0.1"]) as sim:
+            world = SimWorld.tabletop(0)
+            arm = UR5eArm(UR5eConfig(host=sim.host, tcp=(0.0, 0.0, 0.145, 0.0, 0.0, 0.0), payload=0.925,
+                                     limits={"workspace": {"min": (-0.8, -0.7, 0.0), "max": (0.8, 0.7, 0.8)}}),
+                          name="arm")
+            gripper = Robotiq2F85(Robotiq2F85Config(host=sim.host, port=sim.ports["urcap"]), name="gripper")
+            cams = {c: SimCamera(SimCameraConfig(camera=c, width=WIDTH, height=HEIGHT), name=c, world=world)
+                    for c in ("front", "side")}
+            devices = {"arm": arm, "gripper": gripper, **cams}
+            watch = rtde_receive.RTDEReceiveInterface(sim.host)
+            try:
+                for dev in devices.values():
+                    dev.configure()
+                    dev.activate()
+                reg = SkillRegistry()
+                reg.register(PickAndPlace())
+                step = reg.validate_step({"next_step": {"action": "pick_and_place", "parameters": {
+                    "item_name": "cup", "source": "table", "target": "basket"}}})
+                marks: dict[str, float] = {}
+
+                def push() -> None:
+                    end = time.monotonic() + 10
+                    while max(abs(v) for v in watch.getActualQd()) < 0.05 and time.monotonic() < end:
+                        time.sleep(0.005)
+                    time.sleep(0.2)
+                    pos, _ = world.object_pose("cup")
+                    world.set_object_pose("cup", (pos[0] + 0.07, pos[1] + 0.07, pos[2] + 0.005))
+                    marks["onset"] = time.monotonic()
+                    while max(abs(v) for v in watch.getActualQd()) > 1e-3 and time.monotonic() < end:
+                        time.sleep(0.0005)
+                    marks["still"] = time.monotonic()
+
+                t = threading.Thread(target=push, daemon=True)
+                t.start()
+                settings = {"skills": {"detector": "color", "detector_options": {"colors": COLORS, "tolerance": 50},
+                                       "pick_and_place": "calibrated_grasp"},
+                            "calibrated_grasp": desk_calibration(world)}
+                with Executor(devices, monitor=FastMonitor(scene_calibration(world, fixed=("front", "side"),
+                                                                             wrist=())),
+                              settings=settings, resources={STRATEGY_BOOK: book}) as ex:
+                    out = ex.execute(step).outcomes[0]
+                t.join(15)
+                if out.result.code.value == "PREEMPTED" and "still" in marks:
+                    preempted += 1
+                    detected.append((out.result.data["preemption"]["detected_wall"] - marks["onset"]) * 1e3)
+                    stopped.append((marks["still"] - marks["onset"]) * 1e3)
+            finally:
+                watch.disconnect()
+                for dev in devices.values():
+                    dev.shutdown()
+                world.close()
+    return {"trials": n, "preempted": preempted, "onset_to_anomaly_ms": _row(detected) if detected else None,
+            "onset_to_still_over_rtde_ms": _row(stopped) if stopped else None}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -125,6 +208,8 @@ def main() -> int:
             out["movej_verified_ms"] = move_round_trip(arm, n)
             out["stop"] = stop_latency(arm, sim, n)
         out["emulator_loop"] = sim.state()["loop"]
+    if not args.quick:
+        out["monitor_halt"] = monitor_halt(3)
     print(f"emulator loop   {out['emulator_loop']}")
     s = out["stream"]
     print(f"RTDE stream     {s['packages_seen_per_s']:.0f} packages/s seen by ur_rtde, gap p50 "
@@ -137,6 +222,11 @@ def main() -> int:
     print(f"stop()          onset->stopped p50 {st['onset_to_stopped_ms']['p50']:.1f} ms p95 "
           f"{st['onset_to_stopped_ms']['p95']:.1f} ms, coast p50 {st['coast_rad']['p50']:.3f} rad "
           f"at {st['deceleration']} rad/s^2 from 1 rad/s")
+    mh = out.get("monitor_halt")
+    if mh and mh["onset_to_still_over_rtde_ms"]:
+        print(f"visual monitor  {mh['preempted']}/{mh['trials']} preempted; onset->anomaly p50 "
+              f"{mh['onset_to_anomaly_ms']['p50']:.0f} ms, onset->still over RTDE p50 "
+              f"{mh['onset_to_still_over_rtde_ms']['p50']:.0f} ms (max {mh['onset_to_still_over_rtde_ms']['max']:.0f})")
     Path(args.out).mkdir(parents=True, exist_ok=True)
     Path(args.out, "ursim.json").write_text(json.dumps(out, indent=2))
     return 0

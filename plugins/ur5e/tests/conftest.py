@@ -4,7 +4,6 @@ stand-in for driver-only gripper tests."""
 
 from __future__ import annotations
 
-import math
 import socketserver
 import threading
 import time
@@ -126,46 +125,11 @@ def make_fake_urcap() -> Iterator[Callable[..., FakeURCap]]:
 
 # -- the MuJoCo desk as the UR controller sees it (for --world tabletop) -------------------
 
-SEED = 0
-WIDTH, HEIGHT = 320, 240
-# the scene's catalogue colours (omniact_sim_mujoco's scene calibration lists them)
-COLORS = {"pillbox": [242, 140, 26], "cup": [217, 51, 64]}
-
-
-def _flip(v):
-    return [-v[0], -v[1], v[2]]
-
-
-def _calibration(world):
-    import numpy as np
-
-    m, d = world.model, world.data
-    cid = m.camera("front").id
-    rot = d.cam_xmat[cid].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])  # OpenCV camera axes -> sim base
-    rot = np.diag([-1.0, -1.0, 1.0]) @ rot  # sim base_link -> UR base
-    pos = _flip(d.cam_xpos[cid].tolist())
-    f = (HEIGHT / 2) / math.tan(math.radians(float(m.cam_fovy[cid])) / 2)
-    place = {c.name: c for c in world.scene.containers}
-    tray, basket = place["tray"], place["basket"]
-    return {
-        "camera": "front",
-        "intrinsics": {"fx": f, "fy": f, "cx": WIDTH / 2, "cy": HEIGHT / 2},
-        "camera_to_base": [list(rot[i]) + [pos[i]] for i in range(3)] + [[0.0, 0.0, 0.0, 1.0]],
-        "surface_z": 0.06,  # where the ray through the cup's visible centroid meets the cup's axis
-        "grasp_z": 0.04,
-        "approach_height": 0.1,
-        "lift_height": 0.2,
-        "tool_rotation": (math.pi, 0.0, 0.0),
-        "grip_force": 60.0,
-        "places": {"table": {"x": -0.45, "y": 0.0, "z": 0.06, "radius": 0.3},
-                   "tray": {"x": -tray.x, "y": -tray.y, "z": 0.07, "radius": 0.15},
-                   "basket": {"x": -basket.x, "y": -basket.y, "z": 0.11, "radius": 0.15}},
-    }
-
-
 
 @pytest.fixture
 def desk() -> SimpleNamespace:
     """Seed, camera size, detector colours and the calibrated_grasp settings of the
     emulator's MuJoCo desk, in the UR controller's base frame."""
-    return SimpleNamespace(seed=SEED, width=WIDTH, height=HEIGHT, colors=COLORS, calibration=_calibration)
+    from omniact_ur5e.ursim.mujoco_world import COLORS, HEIGHT, WIDTH, desk_calibration
+
+    return SimpleNamespace(seed=0, width=WIDTH, height=HEIGHT, colors=COLORS, calibration=desk_calibration)

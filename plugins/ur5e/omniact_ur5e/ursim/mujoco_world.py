@@ -13,6 +13,7 @@ is 0.145 m along the flange's z (``setTcp([0, 0, 0.145, 0, 0, 0])``).
 
 from __future__ import annotations
 
+import math
 from typing import Any, Optional
 
 import numpy as np
@@ -119,3 +120,37 @@ def _descends(m: Any, body: int, ancestor: int) -> bool:
             return True
         body = int(m.body_parentid[body])
     return ancestor == 0
+
+
+# -- what an integrator would measure once: the desk's camera and places, controller frame --
+
+WIDTH, HEIGHT = 320, 240
+#: the scene catalogue's colours (omniact_sim_mujoco's scene calibration lists them)
+COLORS = {"pillbox": [242, 140, 26], "cup": [217, 51, 64]}
+
+
+def desk_calibration(world: Any, camera: str = "front", width: int = WIDTH, height: int = HEIGHT) -> dict[str, Any]:
+    """``[settings.calibrated_grasp]`` for the desk: intrinsics and camera_to_base
+    from the MuJoCo camera model, turned into the UR controller's base frame, and
+    the places (release points) of the tray, the basket and the table."""
+    m, d = world.model, world.data
+    cid = m.camera(camera).id
+    rot = TO_CONTROLLER @ d.cam_xmat[cid].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])  # OpenCV camera axes
+    pos = TO_CONTROLLER @ d.cam_xpos[cid]
+    f = (height / 2) / math.tan(math.radians(float(m.cam_fovy[cid])) / 2)
+    place = {c.name: c for c in world.scene.containers}
+    tray, basket, table = place["tray"], place["basket"], place["table"]
+    return {
+        "camera": camera,
+        "intrinsics": {"fx": f, "fy": f, "cx": width / 2, "cy": height / 2},
+        "camera_to_base": [list(rot[i]) + [float(pos[i])] for i in range(3)] + [[0.0, 0.0, 0.0, 1.0]],
+        "surface_z": 0.06,  # where the ray through a cup's visible centroid meets the cup's axis
+        "grasp_z": 0.04,
+        "approach_height": 0.1,
+        "lift_height": 0.2,
+        "tool_rotation": (math.pi, 0.0, 0.0),
+        "grip_force": 60.0,
+        "places": {"table": {"x": -table.x, "y": -table.y, "z": 0.06, "radius": 0.3},
+                   "tray": {"x": -tray.x, "y": -tray.y, "z": 0.07, "radius": 0.15},
+                   "basket": {"x": -basket.x, "y": -basket.y, "z": 0.11, "radius": 0.15}},
+    }
