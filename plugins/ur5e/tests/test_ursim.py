@@ -101,3 +101,33 @@ def test_urcap_fault_codes(ursim):
         assert ask("GET FLT") == "FLT 14"  # overcurrent
         assert ask("SET ACT 0") == "ack" and ask("SET ACT 1") == "ack"  # reset and reactivate
         assert ask("GET FLT") == "FLT 0"
+
+
+class TestRobotiqOverTheEmulatedURCap:
+    """Today's Robotiq driver against the emulator's URCap server (with its real
+    acknowledgement lag): the HAL gripper contract's checks that do not depend on
+    close() waiting for the acknowledgement."""
+
+    @pytest.fixture
+    def gripper(self, shared_ursim):
+        from omniact_ur5e.robotiq import Robotiq2F85, Robotiq2F85Config
+
+        g = Robotiq2F85(Robotiq2F85Config(host=shared_ursim.host, port=shared_ursim.ports["urcap"]), name="gripper")
+        g.configure()
+        g.activate()
+        yield g
+        g.shutdown()
+
+    def test_open_close_reach_the_fingers(self, gripper, shared_ursim):
+        gripper.close()
+        end = time.monotonic() + 5
+        while shared_ursim.state()["gripper"]["OBJ"] != 3 or shared_ursim.state()["gripper"]["PRE"] != 255:
+            assert time.monotonic() < end
+            time.sleep(0.02)
+        assert shared_ursim.state()["gripper"]["width"] < 0.005
+        gripper.open()
+        end = time.monotonic() + 5
+        while shared_ursim.state()["gripper"]["OBJ"] != 3 or shared_ursim.state()["gripper"]["PRE"] != 0:
+            assert time.monotonic() < end
+            time.sleep(0.02)
+        assert gripper.get_state().width > 0.08
