@@ -1,17 +1,14 @@
 """The emulated controller: robot and safety state, the registers RTDE reads
-and writes, and a re-implementation of ur_rtde's control script (the command
-loop of ``scripts/rtde_control.script``) that runs when that script is uploaded.
+and writes, the motion being executed, and the program: ur_rtde's control
+script, whose command loop :mod:`.control_script` re-implements, runs when
+that script arrives on a script port.
 
-Handshake (as the script does it): ``output_int_register_0`` is 1 when the
-script is ready for a command, 2 when it is done with one; the client writes
-the command code to ``input_int_register_0`` and clears it (0) after "done".
 ``output_int_register_2`` is the async progress word:
 ``op_id << 24 | write_count << 16 | running << 15 | progress``.
 """
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -19,17 +16,9 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
+from . import control_script
 from . import motion as mo
-
-# ur_rtde's command codes (include/ur_rtde/rtde.h, 1.6)
-NO_CMD, MOVEJ, MOVEJ_IK, MOVEL, MOVEL_FK = 0, 1, 2, 3, 4
-SPEEDJ, SPEEDL, SERVOJ = 9, 10, 11
-SPEED_STOP, SERVO_STOP, SET_PAYLOAD = 15, 16, 17
-SET_TCP, PROTECTIVE_STOP, STOPL, STOPJ, SET_WATCHDOG = 29, 31, 33, 34, 35
-STOP_SCRIPT = 255
-# commands the script answers with "ready" at once (no "done")
-REALTIME = {24, 11, 9, 10, 6, 25, 26, 27, 38, 58, 66, 67, 68, 69, 70, 71}
-READY, DONE = 1, 2
+from .codes import DONE, READY
 
 # robot mode, safety mode, runtime state (UR's RTDE guide)
 ROBOT_MODE = {-1: "NO_CONTROLLER", 0: "DISCONNECTED", 1: "CONFIRM_SAFETY", 2: "BOOTING", 3: "POWER_OFF",
@@ -245,7 +234,7 @@ class Controller:
     def step(self, dt: float) -> None:
         """Advance the arm by ``dt`` simulated seconds and run one script cycle."""
         with self.lock:
-            self._script_cycle()
+            control_script.cycle(self)
             self._advance(dt)
             for hook in self.on_tick:
                 hook(dt)
@@ -312,88 +301,6 @@ class Controller:
             return
         if self.opt.floor_z is not None and self.tcp_pose()[2] < self.opt.floor_z:
             self.protective_stop(f"C153: collision, the TCP touched the surface at z={self.opt.floor_z:g}")
-
-    # -- the control script's command loop -----------------------------------------
-    def _script_cycle(self) -> None:
-        if not self.script_running:
-            return
-        cmd = self.in_int[0]
-        if cmd == NO_CMD:
-            if self.pending_done is None:
-                self.executing = False
-                self.out_int[0] = READY
-            return
-        if cmd in REALTIME:
-            self._process(cmd)
-            self.out_int[0] = READY
-            return
-        if not self.executing:
-            self.executing = True
-            self.out_int[0] = 0
-            self.counters.commands[cmd] = self.counters.commands.get(cmd, 0) + 1
-            self._process(cmd)
-
-    def _f(self, i: int) -> float:
-        return float(self.in_double[i])
-
-    def _vec(self, start: int) -> np.ndarray:
-        return np.array(self.in_double[start:start + 6], dtype=float)
-
-    def _done(self) -> None:
-        self.out_int[0] = DONE
-
-    def _process(self, cmd: int) -> None:
-        if cmd in (MOVEJ, MOVEL):
-            target, v, a, asynchronous = self._vec(0), self._f(6), self._f(7), self.in_int[1] == 1
-            if self.async_move and self.motion is not None:
-                self._async(-1)  # stop_async_move(): the old move ends unfinished
-            if cmd == MOVEJ:
-                self.motion = mo.plan_movej(self.q, target, v, a)
-            else:
-                self.motion = mo.plan_movel(self.q, self.tcp, target, v, a)
-            if asynchronous:
-                self.async_move = True
-                self._async(0)
-                self._done()
-            else:
-                self.async_move = False
-                self.pending_done = "move"
-        elif cmd in (SPEEDJ, SPEEDL):
-            self.motion = mo.Motion("speedj" if cmd == SPEEDJ else "speedl", self.q.copy(), velocity=self._vec(0),
-                                    a=max(self._f(6), 1e-3), duration=self._f(7))
-        elif cmd == SERVOJ:
-            if self.motion is None or self.motion.kind != "servoj":
-                self.motion = mo.Motion("servoj", self.q.copy())
-            self.motion.target_q = self._vec(0)
-        elif cmd in (SPEED_STOP, SERVO_STOP):
-            self._brake(max(self._f(0), 1e-3))
-            self._done()
-        elif cmd in (STOPJ, STOPL):
-            decel, asynchronous = max(self._f(0), 1e-3), self.in_int[1] == 1
-            if self.async_move:
-                self._async(-1)
-                self.async_move = False
-            self.pending_done = None
-            self._brake(decel, linear=cmd == STOPL)
-            if asynchronous or self.motion is None:
-                self._done()
-            else:
-                self.pending_done = "stop"
-        elif cmd == SET_TCP:
-            self.tcp = mo.pose_to_matrix(self._vec(0))
-            self._done()
-        elif cmd == SET_PAYLOAD:
-            self.payload = self._f(0)
-            self.payload_cog = (self._f(1), self._f(2), self._f(3))
-            self._done()
-        elif cmd == PROTECTIVE_STOP:
-            self.protective_stop("C154: triggered by the program (protective_stop())")
-        elif cmd == STOP_SCRIPT:
-            self._brake(mo.SPEED_LIMIT * 4)
-            self.stop_program("stop script command")
-        else:
-            self.log.append(f"command {cmd} is not emulated; answered done")
-            self._done()
 
     # -- snapshot for the control channel ----------------------------------------------
     def snapshot(self) -> dict[str, Any]:

@@ -12,7 +12,7 @@ import sys
 import struct
 import threading
 import time
-from typing import Any, Callable, Optional
+from typing import Any, Callable
 
 from . import rtde_types
 from .controller import Controller
