@@ -118,16 +118,63 @@ class TestRobotiqOverTheEmulatedURCap:
         yield g
         g.shutdown()
 
+    @staticmethod
+    def _settle(sim, requested: int) -> dict:
+        end = time.monotonic() + 5
+        while True:
+            regs = sim.state()["gripper"]  # one snapshot: OBJ and PRE of the same moment
+            if regs["PRE"] == requested and regs["OBJ"] != 0:
+                return regs
+            assert time.monotonic() < end, regs
+            time.sleep(0.02)
+
     def test_open_close_reach_the_fingers(self, gripper, shared_ursim):
         gripper.close()
-        end = time.monotonic() + 5
-        while shared_ursim.state()["gripper"]["OBJ"] != 3 or shared_ursim.state()["gripper"]["PRE"] != 255:
-            assert time.monotonic() < end
-            time.sleep(0.02)
-        assert shared_ursim.state()["gripper"]["width"] < 0.005
+        regs = self._settle(shared_ursim, 255)
+        assert regs["OBJ"] == 3 and regs["width"] < 0.005, regs
         gripper.open()
-        end = time.monotonic() + 5
-        while shared_ursim.state()["gripper"]["OBJ"] != 3 or shared_ursim.state()["gripper"]["PRE"] != 0:
-            assert time.monotonic() < end
-            time.sleep(0.02)
+        regs = self._settle(shared_ursim, 0)
+        assert regs["OBJ"] == 3
         assert gripper.get_state().width > 0.08
+
+
+def test_control_script_commands_over_ur_rtde(ursim):
+    """movej, movel, speedl, servoj, stopl, stopj, setTcp, setPayload, protective
+    stop and stop script, each through the real RTDEControlInterface."""
+    import rtde_control
+    import rtde_receive
+
+    c = rtde_control.RTDEControlInterface(ursim.host)
+    r = rtde_receive.RTDEReceiveInterface(ursim.host)
+    try:
+        home = r.getActualQ()
+        assert c.setTcp([0.0, 0.0, 0.1, 0.0, 0.0, 0.0]) and c.setPayload(0.5, [0.0, 0.0, 0.05])
+        assert ursim.state()["tcp_offset"][2] == pytest.approx(0.1) and ursim.state()["payload"] == 0.5
+        assert c.moveJ([home[0] + 0.2] + home[1:], 1.0, 2.0)
+        assert r.getActualQ()[0] == pytest.approx(home[0] + 0.2, abs=1e-3)
+        pose = r.getActualTCPPose()
+        assert c.moveL([pose[0], pose[1], pose[2] - 0.05] + pose[3:], 0.2, 1.0)
+        assert r.getActualTCPPose()[2] == pytest.approx(pose[2] - 0.05, abs=1e-3)
+        before = r.getActualTCPPose()
+        c.speedL([0.05, 0.0, 0.0, 0.0, 0.0, 0.0], 0.5, 0.0)
+        time.sleep(0.3)
+        c.stopL(2.0)
+        assert r.getActualTCPPose()[0] > before[0] + 0.005  # it went along +x of the base
+        q = r.getActualQ()
+        for i in range(50):
+            c.servoJ([q[0] - 0.002 * i] + q[1:], 0.5, 0.5, 0.002, 0.1, 300)
+            time.sleep(0.002)
+        c.servoStop()
+        assert r.getActualQ()[0] < q[0] - 0.02
+        assert c.moveJ(home, 1.0, 2.0, True)
+        c.stopJ(5.0)
+        c.triggerProtectiveStop()  # False: the stop ends the script before it can answer "done"
+        end = time.monotonic() + 2
+        while not r.isProtectiveStopped():
+            assert time.monotonic() < end
+            time.sleep(0.01)
+        assert r.getSafetyMode() == 3
+        assert not c.moveJ(home, 1.0, 2.0)  # refused while protective stopped
+    finally:
+        c.disconnect()
+        r.disconnect()
