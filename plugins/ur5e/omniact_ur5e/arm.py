@@ -170,7 +170,7 @@ class UR5eArm(Arm):
                         protective_stopped=bool(r.isProtectiveStopped()),
                         emergency_stopped=bool(r.isEmergencyStopped()))
 
-    def _settled_safety(self, within: float = 0.1) -> URSafety:
+    def _settled_safety(self, within: float = 0.5) -> URSafety:
         """The safety state once RTDE has caught up (the receive stream can be a
         cycle behind the control connection that just saw the refusal)."""
         end = time.monotonic() + within

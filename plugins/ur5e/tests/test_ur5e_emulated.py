@@ -207,3 +207,22 @@ def test_a_peer_that_goes_silent_does_not_hang_configure_or_activate(make_ursim,
         pytest.fail(f"configure()/activate() hung on a silent {silent} server")
     assert "REFUSED" in out.stdout, out.stdout + out.stderr
     assert "did not answer" in out.stdout or "no RTDE answer" in out.stdout
+
+
+@pytest.mark.sim
+def test_a_mujoco_collision_with_the_desk_is_a_protective_stop(make_ursim):
+    pytest.importorskip("omniact_sim_mujoco")
+    import math
+
+    from omniact_sdk.hal import Pose
+
+    sim = make_ursim("--world", "tabletop")
+    config = dict(tcp=(0.0, 0.0, 0.145, 0.0, 0.0, 0.0), limits={"workspace": {"min": (-1, -1, -0.3), "max": (1, 1, 1)}})
+    with make_arm(sim, **config) as arm:
+        arm.move_linear(Pose(x=-0.3, y=-0.15, z=0.15, rx=math.pi, ry=0.0, rz=0.0), speed=0.25)
+        with pytest.raises(DeviceFaultError, match="protective stop"):
+            arm.move_linear(Pose(x=-0.3, y=-0.15, z=-0.2, rx=math.pi, ry=0.0, rz=0.0), speed=0.1)
+        reason = sim.state()["stop_reason"]
+        assert reason.startswith("C153: collision"), reason
+        arm.recover()
+        arm.move_linear(Pose(x=-0.3, y=-0.15, z=0.15, rx=math.pi, ry=0.0, rz=0.0), speed=0.1)  # back out

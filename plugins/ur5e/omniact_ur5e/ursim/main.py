@@ -82,8 +82,12 @@ class Emulator:
                 with self.ctrl.lock:
                     q_after = self.ctrl.q.copy()
                 self.desk.step(q_before, q_after, sim_dt)
-                if self.desk.collision:
+                if self.desk.collision and self.ctrl.safety_mode == 1:
                     self.ctrl.protective_stop(self.desk.collision)
+                    with self.ctrl.lock:  # the controller holds where the arm really is
+                        self.ctrl.q = self.desk.actual_q()
+                        self.ctrl.motion = None
+                        self.ctrl.qd[:] = 0
             with self.gripper.lock:
                 self.gripper.tick(now, sim_dt)
                 opening = self.gripper.regs["PRE"] < self.gripper.pos - 0.5 and self.gripper.regs["GTO"] == 1

@@ -22,6 +22,7 @@ TO_CONTROLLER = np.diag([-1.0, -1.0, 1.0])  # sim base_link -> UR base (rotation
 
 
 class MujocoDesk:
+    MAX_DEVIATION = 0.1  # rad between the trajectory and the MuJoCo arm: blocked, a collision
     def __init__(self, seed: int = 0) -> None:
         import mujoco
 
@@ -62,6 +63,28 @@ class MujocoDesk:
                 self.mujoco.mj_step(m, d)
             self.tracking_error = float(np.max(np.abs(d.qpos[self.qadr] - q1)))
             self.collision = self._arm_collision()
+            if not self.collision and self.tracking_error > self.MAX_DEVIATION:
+                # What a UR sees when something blocks the arm: the joints fall behind the trajectory
+                # while the tool touches something (servo lag alone, in free space, is no collision).
+                touching = self._touching()
+                if touching:
+                    self.collision = (f"C153: collision detected, joint position deviation "
+                                      f"{self.tracking_error:.2f} rad{touching}")
+
+    def _touching(self) -> str:
+        w = self.world
+        m, d = w.model, w.data
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if a in self.robot_geoms and b not in self.robot_geoms:
+                    other = w.object_of_body(int(m.geom_bodyid[b])) or m.body(int(m.geom_bodyid[b])).name or "the desk"
+                    return f" ({m.geom(a).name or 'the tool'} against {other})"
+        return ""
+
+    def actual_q(self) -> np.ndarray:
+        with self.world.lock:
+            return self.world.data.qpos[self.qadr].copy()
 
     def _arm_collision(self) -> str:
         w = self.world
