@@ -221,8 +221,8 @@ def test_a_mujoco_collision_with_the_desk_is_a_protective_stop(make_ursim):
     with make_arm(sim, **config) as arm:
         arm.move_linear(Pose(x=-0.3, y=-0.15, z=0.15, rx=math.pi, ry=0.0, rz=0.0), speed=0.25)
         with pytest.raises(DeviceFaultError, match="protective stop"):
-            arm.move_linear(Pose(x=-0.3, y=-0.15, z=-0.2, rx=math.pi, ry=0.0, rz=0.0), speed=0.1)
+            arm.move_linear(Pose(x=-0.3, y=-0.15, z=-0.2, rx=math.pi, ry=0.0, rz=0.0), speed=0.25)
         reason = sim.state()["stop_reason"]
         assert reason.startswith("C153: collision"), reason
         arm.recover()
-        arm.move_linear(Pose(x=-0.3, y=-0.15, z=0.15, rx=math.pi, ry=0.0, rz=0.0), speed=0.1)  # back out
+        arm.move_linear(Pose(x=-0.3, y=-0.15, z=0.15, rx=math.pi, ry=0.0, rz=0.0), speed=0.25)  # back out
