@@ -34,6 +34,45 @@ def test_forward_kinematics_base_rotation_is_a_yaw():
     assert b.z == pytest.approx(a.z, abs=1e-9)
 
 
+def _rotation(pose):
+    rx, ry, rz = pose.rx, pose.ry, pose.rz
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    k = [v / angle for v in (rx, ry, rz)]
+    c, s, v = math.cos(angle), math.sin(angle), 1 - math.cos(angle)
+    return [[c + k[0] * k[0] * v, k[0] * k[1] * v - k[2] * s, k[0] * k[2] * v + k[1] * s],
+            [k[1] * k[0] * v + k[2] * s, c + k[1] * k[1] * v, k[1] * k[2] * v - k[0] * s],
+            [k[2] * k[0] * v - k[1] * s, k[2] * k[1] * v + k[0] * s, c + k[2] * k[2] * v]]
+
+
+@pytest.mark.parametrize("q", [(0.0, -math.pi / 2, 0.0, -math.pi / 2, 0.0, 0.0),
+                               (0.3, -1.2, 1.0, -1.4, -1.57, 0.2), (0.0, -1.9, 1.9, -1.571, -1.571, 0.0)])
+def test_rotation_vector_reproduces_the_rotation(q):
+    """Near 180 degrees the old axis formula got the sign of a component wrong:
+    at q=(0,-pi/2,0,-pi/2,0,0) it said axis (0,1,1); the rotation is about (0,1,-1)."""
+    import omniact_ur5e.kinematics as kin
+
+    t = [[1.0 if i == j else 0.0 for j in range(4)] for i in range(4)]
+    for qi, d, a, alpha in zip(q, kin.D, kin.A, kin.ALPHA):
+        t = kin._mul(t, kin._dh(qi, d, a, alpha))
+    got = _rotation(forward_kinematics(q))
+    for i in range(3):
+        assert got[i] == pytest.approx(t[i][:3], abs=1e-6)
+
+
+def test_workspace_limits_the_tcp_not_the_flange():
+    """With a 2F-85 the fingertips are 15 cm below the flange: a joint target whose
+    flange stays above the table but whose TCP goes through it is refused."""
+    box = {"workspace": {"min": (-0.9, -0.9, 0.0), "max": (0.9, 0.9, 1.0)}}
+    q = [0.0, -1.9, 1.9, -1.571, -1.571, 0.0]
+    flange_z = forward_kinematics(q).z
+    lift = [0.0, -1.9, 1.9 - 0.0, -1.571, -1.571, 0.0]
+    bare = UR5eArm(UR5eConfig(host="127.0.0.1", limits=box))
+    tool = UR5eArm(UR5eConfig(host="127.0.0.1", limits=box, tcp=(0, 0, flange_z + 0.05, 0, 0, 0)))
+    bare.check_joints(lift)  # flange above the table
+    with pytest.raises(SafetyLimitError, match="workspace"):
+        tool.check_joints(lift)
+
+
 def test_joint_targets_checked_against_workspace_before_connecting():
     arm = UR5eArm(UR5eConfig(host="127.0.0.1", limits={"workspace": {"min": (-0.9, -0.9, 0.0), "max": (0.9, 0.9, 1.0)}}))
     with pytest.raises(SafetyLimitError, match="workspace"):

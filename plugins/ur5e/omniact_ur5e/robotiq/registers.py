@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
-from omniact_sdk.hal import DeviceError
+from omniact_sdk.hal import DeviceFaultError
 
 __all__ = [
     "ACTION_REGISTER", "ActionRequest", "FAULTS", "GripperFaultError", "GripperStatus", "ObjectStatus",
@@ -64,7 +64,7 @@ FAULTS: dict[int, str] = {
 MAJOR_FAULTS = frozenset(range(0x0A, 0x10))
 
 
-class GripperFaultError(DeviceError, RuntimeError):
+class GripperFaultError(DeviceFaultError, RuntimeError):
     """The gripper reported a fault (gFLT); ``code`` is the raw value."""
 
     def __init__(self, message: str, code: int) -> None:
