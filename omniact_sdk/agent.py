@@ -41,7 +41,8 @@ def _estopped(executor: Any) -> bool:
 @dataclass
 class AgentEvent:
     """Live progress for a terminal or UI: ``kind`` is one of ``request``,
-    ``plan``, ``invalid``, ``call``, ``result``, ``question``, ``done``."""
+    ``plan``, ``invalid``, ``call``, ``result``, ``question``, ``refused``,
+    ``adjusted`` (a banned modifier left out of a call), ``done``."""
 
     kind: str
     step_number: int
@@ -137,6 +138,9 @@ class Agent:
             verdict = guard.check(call)
             if verdict.refused_by is not None:
                 refused.append(verdict)
+            for rule in verdict.dropped_by:  # run without what the user banned ("the fan on high")
+                self.on_event(AgentEvent("adjusted", number, f"{call.action}: without "
+                                         f"{', '.join(rule.drops)}, as you told me (\"{rule.text}\")"))
             calls.append(verdict.call)
         if refused:
             outcomes = [CallOutcome(call=v.call, result=SkillResult.failure(ResultCode.REJECTED, v.message,

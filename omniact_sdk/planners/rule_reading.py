@@ -43,10 +43,10 @@ _FORBIDS = re.compile(r"\b(?:never|don't|do not|dont|no|not|avoid|mustn't|must n
 _FRAME = re.compile(r"^\s*(?:(?:please|also|and|so|oh|ok|okay|actually|hey|from now on|by default|in future|"
                     r"whenever|when|if|any time|every time|each time|you can|you may|feel free to|it's fine to|"
                     r"it is fine to|it's ok to|it's okay to|go ahead and|i(?:'d)? (?:like|love|prefer|want)(?: you to)?|"
-                    r"we (?:like|prefer|want)|always|usually|you|make sure to|remember to|let's|lets)\b[\s,]*)+",
+                    r"we (?:like|prefer|want)|always|usually|whatever you do|you|make sure to|remember to|let's|lets)\b[\s,]*)+",
                     re.I)
 # Where a reason or a condition starts: it is not part of what to do.
-_REASON = re.compile(r"\s*(?:[,;:]|\s(?:because|since|as|so that|so|while|when|whenever|if|unless|otherwise|but|cause|"
+_REASON = re.compile(r"\s*(?:[,;:]|\s[-–—]\s|\s(?:because|since|as|so that|so|while|when|whenever|if|unless|otherwise|but|cause|"
                      r"cos|'cause|"
                      r"or else)\s)\s*", re.I)
 # The same framing inside a piece ("for the AC I always want the fan on low").
@@ -57,6 +57,9 @@ _FRAME_INSIDE = re.compile(r"\b(?:i(?:'d)?|we) (?:always |usually |really )?(?:l
                            r"normally|generally|typically|use|setting|settings)\b",
                            re.I)
 _CONTRAST = re.compile(r"^\s*(?:and\s+|but\s+)?(?:not|never)\s+(?:the|a|an|my|in|on|into|onto|to)\b", re.I)
+_REASONING = re.compile(r"^\s*(?:i|we|it|they|he|she|that|this|my|our)\b", re.I)  # a reason, not a ban
+_KEEP_OUT = re.compile(r"\b(?:keep|stay|stays|kept)\s+(?:(?:the robot|yourself|it|the base|him|her)\s+)?(?:out of|away from)\s+",
+                       re.I)
 _KEEP_OFF = re.compile(r"\b(?:leave|keep|stay|stays|remain|remains)\b.{0,30}\boff\b", re.I)
 _ABOVE = re.compile(r"\b(?:above|over|more than|higher than|hotter than|warmer than|louder than|brighter than|"
                     r"beyond|exceed|exceeds)\s+(?P<n>[\w.-]+)", re.I)
@@ -128,18 +131,26 @@ def _reading(sentence: str, reader: Any) -> str:
         label = reader.read(sentence).label
         if label == "revocation":
             return "revocation"
-        if label in ("constraint", "preference", "instruction"):
-            return "rule"
+        if label in ("constraint", "preference", "instruction", "fact"):
+            return "rule"  # a fact becomes a rule only if it reads as a call ("the pillbox goes in the basket")
     # Without the model, or where it hesitates: the explicit forms, and a habit
     # ("when you put the heating on, twenty-two is my number").
     if _NEGATIVE.match(sentence) or _POSITIVE.match(sentence) or _HABIT.match(sentence) or \
-            _FROM_NOW_ON.search(sentence):
+            _FROM_NOW_ON.search(sentence) or _KEEP_OUT.search(sentence) or _PERMIT.search(sentence):
+        return "rule"
+    # "Whatever you do, don't put the fan on high": a prohibition after a comma, unless it is for now.
+    if not _MOMENTARY.search(sentence) and any(_NEGATIVE.match(p) for p in re.split(r"[,;:]\s*", sentence)[1:]):
         return "rule"
     return "none"
 
 
 _FROM_NOW_ON = re.compile(r"\b(?:from now on|from today on|going forward|in future|in the future|every single time|"
                           r"each and every time)\b", re.I)
+# "Desk light's good to use", "the kitchen is fine to visit again": a permission (it lifts a ban).
+_PERMIT = re.compile(r"\b(?:good|fine|ok|okay|safe|allowed|free) to (?:use|go|visit|turn on|switch on|play|run)\b|"
+                     r"\b(?:is|are|'s) (?:fine|ok|okay|good) (?:now|again)\b", re.I)
+_MOMENTARY = re.compile(r"\b(?:yet|right now|for now|at the moment|just now|this time|for a bit|for a minute|today|"
+                        r"tonight)\b", re.I)
 _HABIT = re.compile(r"^\s*(?:(?:ok|okay|oh|and|so|also|please)[, ]+)*(?:whenever|when|if|every time|any ?time|each time)\s+"
                     r"(?:i|you|we|anyone|someone|somebody|u)\b", re.I)
 
@@ -169,10 +180,13 @@ def _read_pieces(text: str, parser: "SemanticParser", context: Optional[_Context
 
     pieces = [p for p in _REASON.split(text) if p and p.strip(" ,.")]
     said: Optional[_Said] = None
+    pending_negative = False
     previous = context.previous if context is not None else None
     for k, piece in enumerate(pieces):
         if k > 0 and _CONTRAST.match(piece):
             continue  # "it goes on the tray, not the table": the contrast is no rule of its own
+        if _KEEP_OUT.search(piece):  # "keep the robot out of the kitchen": do not go there
+            piece = "never go to " + piece[_KEEP_OUT.search(piece).end():]
         negative = bool(_FORBIDS.search(piece))
         kept_off = bool(_KEEP_OFF.search(piece))
         body = _NEGATIVE.sub("", piece) if _NEGATIVE.match(piece) else piece
@@ -181,11 +195,13 @@ def _read_pieces(text: str, parser: "SemanticParser", context: Optional[_Context
             continue
         inside = " ".join(_FRAME_INSIDE.sub(" ", body).split())
         bare = " ".join(_COMPARE.sub(" ", _FORBIDS.sub(" ", inside)).split())  # "never goes above fifty" -> "fifty"
-        parse = _parse_piece(parser, (body, _FORBIDS.sub(" ", body).strip(), inside, bare), previous, loose)
+        allowed = " ".join(_PERMIT.sub(" ", inside).split())  # "desk light's good to use" -> "desk light's"
+        parse = _parse_piece(parser, (body, _FORBIDS.sub(" ", body).strip(), inside, bare, allowed), previous, loose)
         if parse is None:
             if said is not None:
-                said.negative = said.negative or negative
-                _newer_amount(said, body, parser)
+                _newer_amount(said, body, parser)  # a reason ("I don't want to bother them") sets no polarity
+            elif negative and not _REASONING.match(piece):
+                pending_negative = True  # "Never, ever, ..." before the call
             elif context is not None and not loose:
                 partial = parser.parse(inside or body, previous=previous)
                 if partial is not None and partial.matches and partial.problem.startswith("unknown:") and \
@@ -202,7 +218,7 @@ def _read_pieces(text: str, parser: "SemanticParser", context: Optional[_Context
             _newer_amount(said, body, parser)  # "..., twenty-one is enough": an amount, whatever else it resembles
             continue
         if said is None:
-            said = _Said(parse.skill.name, slots, negative)
+            said = _Said(parse.skill.name, slots, negative or pending_negative)
         elif parse.skill.name == said.skill:
             for name, v in slots.items():
                 if name not in said.slots or said.slots[name] != v:
@@ -282,11 +298,17 @@ def _rule_of(said: _Said, sentence: str, window: "Any", parser: "SemanticParser"
             when[name] = value  # what the preference is about: the device, the kind of audio
         elif not (spec.kind == "enum" and (spec.required or name == "action")):  # the verb says which calls
             values[name] = value
+    drops: tuple[str, ...] = ()
+    if said.negative and any(n != "action" and fields.get(n) is not None and fields[n].kind == "enum" for n in when):
+        # "don't put the fan on high": the ban is on the fan speed, whatever the verb ("cool", "on");
+        # a call with it runs without it.
+        when.pop("action", None)
+        drops = tuple(n for n in when if fields[n].kind == "enum" and not fields[n].required)
     if said.negative:
         limits = _limits_of(window.rest, said, fields)
         for name in limits:
             when.pop(name, None)
-        return Rule("forbid", said.skill, when, {}, sentence.strip(), window.after, window.before, limits)
+        return Rule("forbid", said.skill, when, {}, sentence.strip(), window.after, window.before, limits, drops)
     if not values:
         return Rule("permit", said.skill, when, {}, sentence.strip(), window.after, window.before)
     return Rule("default", said.skill, when, values, sentence.strip(), window.after, window.before)
@@ -306,10 +328,12 @@ def _limits_of(text: str, said: _Said, fields: Mapping[str, Any]) -> dict[str, t
         if not found or found[0].start != 0:
             continue
         limit = found[0].value
-        for name, value in said.slots.items():
-            if _amount(value) == limit:
-                out[name] = (op, limit)
-                break
+        name = next((n for n, v in said.slots.items() if _amount(v) == limit), None)
+        if name is None:  # "never to go above 50": the one amount or option the skill sets
+            amounts = [n for n, f in fields.items() if f.kind in ("integer", "number") or n in _OPTION_SLOTS]
+            name = amounts[0] if len(amounts) == 1 else None
+        if name is not None:
+            out[name] = (op, limit)
     return out
 
 
@@ -335,6 +359,10 @@ def _apply(sentence: str, rules: list[Rule], parser: "SemanticParser", reader: A
         if moved is not None:
             return moved
     said = _read_calls(window.rest, parser, context)
+    if said is None and has_change_word(sentence):
+        changed = _new_amount(sentence, rules, parser)  # "actually, make that 60"
+        if changed is not None:
+            return changed
     if reading == "none":
         # "Volume 25 is too quiet now, I prefer 40": a change said of calls a rule is about amends it.
         if said is None or not any(_compatible(r, said.skill, said.slots) for r in rules):
@@ -351,8 +379,10 @@ def _apply(sentence: str, rules: list[Rule], parser: "SemanticParser", reader: A
     if rule is None:
         return rules
     if rule.kind == "permit":
-        # "you can put the book in the basket now": lifts a ban on that call; it adds no rule.
-        return [r for r in rules if not (r.kind == "forbid" and _compatible(r, rule.skill, said.slots))]
+        # "you can put the book in the basket now": lifts a ban on what it names (whatever verb it
+        # reads); it adds no rule.
+        names = {k: v for k, v in said.slots.items() if k != "action"}
+        return [r for r in rules if not (r.kind == "forbid" and _compatible(r, rule.skill, names))]
     # A newer rule of the same kind about the same calls replaces the older one.
     kept = [r for r in rules if not (r.kind == rule.kind and _compatible(r, rule.skill, rule.when) and
                                      _compatible(rule, r.skill, r.when) and
@@ -393,6 +423,41 @@ def _moved_window(sentence: str, rules: list[Rule], parser: "SemanticParser") ->
     new = replace(old, after=minutes, text=f"{old.text} ({sentence.strip()})") if old.after is not None else \
         replace(old, before=minutes, text=f"{old.text} ({sentence.strip()})")
     return rules[:timed[k]] + [new] + rules[timed[k] + 1:]
+
+
+def _new_amount(sentence: str, rules: list[Rule], parser: "SemanticParser") -> Optional[list[Rule]]:
+    """A change that names only a new amount ("actually, make that 60 - thirty is too
+    dim") sets it in the closest default with one amount; None when there is none."""
+    from dataclasses import replace
+
+    from ..memory.meaning import REVOKES, cosine
+    from ..nlu.entities import tokens
+    from ..nlu.quantities import find_quantities
+
+    said = [q.value for q in find_quantities(tokens(sentence))]
+    candidates = [i for i, r in enumerate(rules) if r.kind == "default" and len(r.values) == 1 and
+                  _amount(next(iter(r.values.values()))) is not None]
+    encoder = getattr(parser, "encoder", None)
+    if not said or not candidates or encoder is None:
+        return None
+    vecs = encoder.encode([sentence] + [rules[i].text for i in candidates])
+    # Naming the old amount ("thirty is far too dim") says which rule changes.
+    scores = [cosine(vecs[0], v) + (0.3 if _amount(next(iter(rules[i].values.values()))) in said else 0.0)
+              for v, i in zip(vecs[1:], candidates)]
+    k = max(range(len(candidates)), key=lambda j: scores[j])
+    if scores[k] < REVOKES:
+        return None
+    old = rules[candidates[k]]
+    (name, value), = old.values.items()
+    new = next((v for v in said if v != _amount(value)), None)
+    if new is None:
+        return None
+    if isinstance(value, str):
+        fresh: Any = re.sub(r"-?\d+(?:[.,]\d+)?", str(int(new) if float(new).is_integer() else new), value, count=1)
+    else:
+        fresh = int(new) if isinstance(value, int) and float(new).is_integer() else new
+    rule = replace(old, values={name: fresh}, text=f"{old.text} ({sentence.strip()})")
+    return rules[:candidates[k]] + rules[candidates[k] + 1:] + [rule]
 
 
 def _retire_closest(sentence: str, rules: list[Rule], parser: "SemanticParser") -> list[Rule]:

@@ -48,6 +48,9 @@ class Rule:
     before: Optional[int] = None  # minutes since midnight: applies until then
     #: A ban on amounts past a limit: {"option_text": (">", 50.0)} ("never above fifty").
     limits: Mapping[str, tuple[str, float]] = field(default_factory=dict)
+    #: A ban on a modifier ("don't put the fan on high"): the guard drops these parameters
+    #: from a matching call and runs the rest ("cool to 23" still cools), instead of refusing it.
+    drops: tuple[str, ...] = ()
 
     def matches(self, call: "SkillCall") -> bool:
         if call.action != self.skill:
@@ -103,6 +106,7 @@ class Verdict:
     call: "SkillCall"
     refused_by: Optional[Rule] = None
     filled_by: list[Rule] = field(default_factory=list)
+    dropped_by: list[Rule] = field(default_factory=list)  # bans on a modifier the call was run without
 
     @property
     def message(self) -> str:
@@ -134,6 +138,11 @@ class ConstraintGuard:
         verdict = Verdict(call=call)
         for rule in self.rules:
             if rule.kind == "forbid" and rule.active(now) and rule.matches(call):
+                if rule.drops and any(k not in rule.drops for k in call.parameters):
+                    call = call.model_copy(update={"parameters": {k: v for k, v in call.parameters.items()
+                                                                  if k not in rule.drops}})
+                    verdict.call, verdict.dropped_by = call, verdict.dropped_by + [rule]
+                    continue
                 verdict.refused_by = rule
                 return verdict
         params = dict(call.parameters)

@@ -197,3 +197,25 @@ def test_a_standing_default_fills_what_the_planner_would_ask_for(parser: Any) ->
                                              extra={"standing": guard.standing}))
     assert [(c.action, c.parameters.get("item_name"), c.parameters.get("target")) for c in step.calls] == [
         ("pick_and_place", "pillbox", "tray")]
+
+
+def test_a_ban_on_a_modifier_runs_the_call_without_it(parser: Any) -> None:
+    (rule,) = compile_rules(["Whatever you do, don't put the aircon fan on high."], parser)
+    assert rule.kind == "forbid" and dict(rule.when) == {"fan_speed": "high"} and rule.drops == ("fan_speed",)
+    verdict = ConstraintGuard([rule]).check(_call("control_air_conditioner", action="cool", temperature=23,
+                                                  fan_speed="high"))
+    assert verdict.refused_by is None and verdict.dropped_by == [rule]
+    assert dict(verdict.call.parameters) == {"action": "cool", "temperature": 23}
+
+
+def test_keep_out_of_a_room_and_a_permission_to_use_again(parser: Any) -> None:
+    (rule,) = compile_rules(["They're re-tiling the kitchen floor. Keep the robot out of the kitchen."], parser)
+    assert (rule.kind, rule.skill, dict(rule.when)) == ("forbid", "navigate_to", {"target_location": "kitchen"})
+    assert compile_rules(["Don't switch on the reading desk light - the bulb flickers.",
+                          "New bulb is in! Desk light's good to use."], parser) == []
+
+
+def test_actually_make_that_a_new_amount(parser: Any) -> None:
+    (rule,) = compile_rules(["Desk light at 30 percent when I'm working, please.",
+                             "Actually, make that 60 - thirty is far too dim for marking essays."], parser)
+    assert rule.kind == "default" and rule.values == {"brightness": 60}

@@ -30,6 +30,7 @@ _STATEMENT = re.compile(r"^(?!i want|i need|i'd like|i would like|we need|we wan
                         r"(?:i'm|i am|we're|we are|i've|we've|i have|we have|i just|i \w+ed\b|my \w+(?:'s| is| are)|"
                         r"the \w+(?:'s| is| are)|it's|it is|that's|there's|she's|he's|they're|i think|i guess|"
                         r"looks like|seems|(?:someone|somebody|everyone|everybody|nobody|no one)(?:'s| is| has)|"
+                        r"just (?:got|came|finished|woke|arrived)|can't \w+|cannot \w+|"
                         r"(?:phew|whew|ugh|hmm+|wow|ah+|oops|yay|lol|omg|gosh|jeez|brr+|sigh|argh|meh|yikes)$)\b")
 
 
@@ -138,7 +139,7 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
     # something else in the request is a request.
     acted = any(u.matches for u in out)
     for u in out:
-        if u.question and acted and _STATEMENT.match(u.text.strip().lower()):
+        if u.question and acted and _STATEMENT.match(u.text.strip(" -–—").lower()):
             u.question, u.context_only = "", True
     return out
 
@@ -183,7 +184,7 @@ def _parse_run(run: Sequence[Atom], matcher: IntentMatcher, semantic: SemanticPa
             elif width == 1:
                 # A statement that is not a request ("my grandson is coming over") is cheap to leave
                 # as context; an unparsed request is not.
-                cost = 3.0 if _STATEMENT.match(text.strip().lower()) else 100.0
+                cost = 3.0 if _STATEMENT.match(text.strip(" -–—").lower()) else 100.0
                 step, nprev, nobjs = _question(text, parse, matcher, semantic), prev, objs
             else:
                 continue

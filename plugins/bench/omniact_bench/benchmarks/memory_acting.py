@@ -37,7 +37,7 @@ KINDS = ("default", "explicit_wins", "forbid", "forbid_inactive", "revoked", "re
 STRATEGIES = ("none", "raw", "sliding_window", "turn_summary", "episodic", "full")
 # dev: written by the rules' author, and a second set written blind from the same brief as
 # held-out by another author (to tune on phrasing that is not the author's own).
-SPLITS = {"dev": ("memory_acting_dev.json", "memory_acting_dev_b.json"), "heldout": ("memory_acting_heldout.json",)}
+SPLITS = {"dev": ("memory_acting_dev.json", "memory_acting_dev_b.json", "memory_acting_dev_c.json"), "heldout": ("memory_acting_heldout.json",)}
 _CLOCK = re.compile(r"^([01]?\d|2[0-3]):([0-5]\d)$")
 # A user's words as the strategies render them: "[ts] user: ...", "- [ts] user: ..."
 # and the reflective section's "- [date] soft preference (user): ...".
