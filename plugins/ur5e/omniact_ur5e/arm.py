@@ -277,6 +277,11 @@ class UR5eArm(Arm):
                     raise self._fault(doing)
                 raise DeviceFaultError(f"{self.name}: {doing}: the RTDE control script stopped; call recover()")
             if c.getAsyncOperationProgress() < 0:  # >= 0 while an async move runs
+                # The receive side can lag the control script by a few packages (more on a
+                # loaded host): done is when the state read back is still too.
+                settle = time.monotonic() + 0.5
+                while any(abs(v) > 1e-3 for v in r.getActualQd()) and time.monotonic() < settle:
+                    time.sleep(0.002)
                 return
             if time.monotonic() > end:
                 self._do_stop()
