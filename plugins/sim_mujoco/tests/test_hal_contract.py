@@ -29,7 +29,8 @@ class TestSimGripper(GripperContract):
     def make_device(self, make_world: Callable[..., Any]) -> Callable[[], Any]:
         from omniact_sim_mujoco.drivers import SimGripper
 
-        return lambda: SimGripper(world=make_world("tabletop", 0), name="gripper")
+        # Paced like the arm: faster than real time the fingers close before a stop() can reach them.
+        return lambda: SimGripper(world=make_world("tabletop", 0, realtime_factor=2.0), name="gripper")
 
 
 class TestSimTabletopCamera(CameraContract):

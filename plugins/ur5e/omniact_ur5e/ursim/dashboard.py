@@ -4,10 +4,10 @@ the words of PolyScope 5 (ur_rtde's ``src/dashboard_client.cpp`` parses them).""
 from __future__ import annotations
 
 import socket
-import threading
 from typing import Callable
 
 from .controller import ROBOT_MODE, SAFETY_MODE, Controller
+from .listener import ThreadedListener
 
 POLYSCOPE = "URSoftware 5.11.1.108318 (Mar 22 2021)"
 SERIAL = "20205500001"
@@ -75,20 +75,12 @@ def answer(ctrl: Controller, line: str, on_quit: Callable[[], None]) -> str:
     return f"could not understand: '{cmd}'"
 
 
-class DashboardServer:
+class DashboardServer(ThreadedListener):
     def __init__(self, host: str, port: int, ctrl: Controller, silent: bool = False) -> None:
         self.ctrl = ctrl
         self.silent = silent  # accept and never speak: what a hung controller looks like
-        self.listener = socket.create_server((host, port))
-        threading.Thread(target=self._accept, daemon=True, name="dashboard-accept").start()
+        super().__init__(host, port, "dashboard")
 
-    def _accept(self) -> None:
-        while True:
-            try:
-                sock, _ = self.listener.accept()
-            except OSError:
-                return
-            threading.Thread(target=self._serve, args=(sock,), daemon=True, name="dashboard").start()
 
     def _serve(self, sock: socket.socket) -> None:
         open_ = [True]
@@ -108,5 +100,3 @@ class DashboardServer:
             except OSError:
                 return
 
-    def close(self) -> None:
-        self.listener.close()

@@ -7,27 +7,19 @@ from __future__ import annotations
 
 import re
 import socket
-import threading
 
 from .controller import Controller
+from .listener import ThreadedListener
 
 _END = re.compile(r"^end\s*$", re.M)
 _IDLE = 0.05  # s without data: what arrived so far is one program
 
 
-class ScriptServer:
+class ScriptServer(ThreadedListener):
     def __init__(self, host: str, port: int, ctrl: Controller) -> None:
         self.ctrl = ctrl
-        self.listener = socket.create_server((host, port))
-        threading.Thread(target=self._accept, daemon=True, name=f"script-{port}").start()
+        super().__init__(host, port, f"script-{port}")
 
-    def _accept(self) -> None:
-        while True:
-            try:
-                sock, _ = self.listener.accept()
-            except OSError:
-                return
-            threading.Thread(target=self._serve, args=(sock,), daemon=True, name="script").start()
 
     def _serve(self, sock: socket.socket) -> None:
         buf = ""
@@ -59,5 +51,3 @@ class ScriptServer:
         self.ctrl.run_program(buf[:m.end()])
         return buf[m.end():]
 
-    def close(self) -> None:
-        self.listener.close()

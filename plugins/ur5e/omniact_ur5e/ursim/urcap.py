@@ -18,6 +18,8 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
+from .listener import ThreadedListener
+
 # Robotiq fault codes (gFLT)
 FLT_NONE, FLT_ACTION_DELAYED, FLT_NOT_ACTIVATED, FLT_OVERCURRENT = 0x00, 0x05, 0x07, 0x0E
 OPEN_COUNT, CLOSED_COUNT = 3, 228  # where a real 2F-85's fingers end, not 0 and 255
@@ -142,19 +144,11 @@ class GripperModel:
         return self.regs["OBJ"] in (1, 2)
 
 
-class URCapServer:
+class URCapServer(ThreadedListener):
     def __init__(self, host: str, port: int, model: GripperModel) -> None:
         self.model = model
-        self.listener = socket.create_server((host, port))
-        threading.Thread(target=self._accept, daemon=True, name="urcap-accept").start()
+        super().__init__(host, port, "urcap")
 
-    def _accept(self) -> None:
-        while True:
-            try:
-                sock, _ = self.listener.accept()
-            except OSError:
-                return
-            threading.Thread(target=self._serve, args=(sock,), daemon=True, name="urcap").start()
 
     def handle(self, line: str) -> str:
         parts = line.split()
@@ -182,5 +176,3 @@ class URCapServer:
             except OSError:
                 return
 
-    def close(self) -> None:
-        self.listener.close()
