@@ -10,7 +10,7 @@ import json
 import re
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 import pytest
 from pytest_httpserver import HTTPServer
@@ -290,11 +290,16 @@ def _slow(_req: Request) -> Response:
     return Response("{}", content_type="application/json")
 
 
-def _counting(handler: Callable[[Request], Response], seen: list[str]) -> Callable[[Request], Response]:
+def _counting(handler: Callable[[Request], Response], seen: list[str],
+              answered: Optional[list[str]] = None) -> Callable[[Request], Response]:
     # Counted on arrival: the server logs a request only once its (slow) handler returns.
     def wrapped(req: Request) -> Response:
         seen.append(req.method)
-        return handler(req)
+        try:
+            return handler(req)
+        finally:
+            if answered is not None:
+                answered.append(req.method)
 
     return wrapped
 
@@ -320,8 +325,14 @@ FAILURES = {
 def test_failure(case: Case, failure: str, httpserver: HTTPServer, call, secrets) -> None:
     make, code, reason = FAILURES[failure]
     seen: list[str] = []
-    httpserver.expect_request(re.compile(".*")).respond_with_handler(_counting(make(case), seen))
+    answered: list[str] = []
+    httpserver.expect_request(re.compile(".*")).respond_with_handler(_counting(make(case), seen, answered))
     result = call(case.tool, case.params, _settings(case, httpserver))
+    # The test server answers one request at a time: a slow answer the client gave up on
+    # must finish here, or the next test's first request waits behind it and is retried.
+    end = time.monotonic() + 5.0
+    while len(answered) < len(seen) and time.monotonic() < end:
+        time.sleep(0.01)
     assert (result.code, result.data.get("reason")) == (code, reason), result.message
     assert result.message.startswith(f"{case.tool}: ")
     assert SECRET not in result.model_dump_json()
