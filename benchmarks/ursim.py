@@ -118,7 +118,6 @@ def monitor_halt(n: int) -> dict[str, Any]:
     os.environ.setdefault("MUJOCO_GL", "egl")
     import rtde_receive
     from omniact_sim_mujoco.calibration import scene_calibration
-    from omniact_sim_mujoco.drivers import SimCamera, SimCameraConfig
     from omniact_sim_mujoco.world import SimWorld
 
     from omniact_sdk.engine import Executor
@@ -127,23 +126,15 @@ def monitor_halt(n: int) -> dict[str, Any]:
     from omniact_sdk.physical.strategies import STRATEGY_BOOK
     from omniact_sdk.plugins import PluginHost
     from omniact_sdk.skills import SkillRegistry
-    from omniact_ur5e.arm import UR5eArm, UR5eConfig
-    from omniact_ur5e.robotiq import Robotiq2F85, Robotiq2F85Config
     from omniact_ur5e.ursim.launch import start_ursim
-    from omniact_ur5e.ursim.mujoco_world import COLORS, HEIGHT, WIDTH, desk_calibration
+    from omniact_ur5e.ursim.mujoco_world import COLORS, desk_calibration, desk_devices
 
     detected, stopped, preempted = [], [], 0
     book = StrategyBook.from_host(PluginHost(autoload=False, only=[], builtins=True, environ={}))
     for _ in range(n):
         with start_ursim(args=["--world", "tabletop", "--activation-time", "0.1"]) as sim:
             world = SimWorld.tabletop(0)
-            arm = UR5eArm(UR5eConfig(host=sim.host, tcp=(0.0, 0.0, 0.145, 0.0, 0.0, 0.0), payload=0.925,
-                                     limits={"workspace": {"min": (-0.8, -0.7, 0.0), "max": (0.8, 0.7, 0.8)}}),
-                          name="arm")
-            gripper = Robotiq2F85(Robotiq2F85Config(host=sim.host, port=sim.ports["urcap"]), name="gripper")
-            cams = {c: SimCamera(SimCameraConfig(camera=c, width=WIDTH, height=HEIGHT), name=c, world=world)
-                    for c in ("front", "side")}
-            devices = {"arm": arm, "gripper": gripper, **cams}
+            devices = desk_devices(sim, world)
             watch = rtde_receive.RTDEReceiveInterface(sim.host)
             try:
                 for dev in devices.values():

@@ -21,7 +21,7 @@ import re
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, Optional, Sequence
 
-from .rules import _STOPPING, Rule, _amount, _same
+from .rules import Rule, _amount, _same
 
 if TYPE_CHECKING:
     from .intent.semantic import SemanticParser

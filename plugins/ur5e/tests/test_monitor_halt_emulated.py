@@ -25,7 +25,6 @@ pytestmark = pytest.mark.sim
 def test_fast_monitor_halts_the_arm_mid_approach(make_ursim, make_plugin_host, desk):
     import rtde_receive
     from omniact_sim_mujoco.calibration import scene_calibration
-    from omniact_sim_mujoco.drivers import SimCamera, SimCameraConfig
     from omniact_sim_mujoco.world import SimWorld
 
     from omniact_sdk.engine import Executor
@@ -34,18 +33,11 @@ def test_fast_monitor_halts_the_arm_mid_approach(make_ursim, make_plugin_host, d
     from omniact_sdk.physical.strategies import STRATEGY_BOOK
     from omniact_sdk.skills import SkillRegistry
 
-    from omniact_ur5e.arm import UR5eArm, UR5eConfig
-    from omniact_ur5e.robotiq import Robotiq2F85, Robotiq2F85Config
+    from omniact_ur5e.ursim.mujoco_world import desk_devices
 
     sim = make_ursim("--world", "tabletop", "--seed", str(desk.seed))
     world = SimWorld.tabletop(desk.seed)
-    arm = UR5eArm(UR5eConfig(host=sim.host, tcp=(0.0, 0.0, 0.145, 0.0, 0.0, 0.0), payload=0.925,
-                             default_tcp_speed=0.1,
-                             limits={"workspace": {"min": (-0.8, -0.7, 0.0), "max": (0.8, 0.7, 0.8)}}), name="arm")
-    gripper = Robotiq2F85(Robotiq2F85Config(host=sim.host, port=sim.ports["urcap"]), name="gripper")
-    cams = {n: SimCamera(SimCameraConfig(camera=n, width=desk.width, height=desk.height), name=n, world=world)
-            for n in ("front", "side")}
-    devices = {"arm": arm, "gripper": gripper, **cams}
+    devices = desk_devices(sim, world, width=desk.width, height=desk.height, default_tcp_speed=0.1)
     watch = rtde_receive.RTDEReceiveInterface(sim.host)
     try:
         for dev in devices.values():

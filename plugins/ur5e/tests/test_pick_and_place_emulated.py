@@ -23,7 +23,6 @@ pytestmark = pytest.mark.sim
 
 
 def test_pick_and_place_over_ur_rtde_and_the_urcap_socket(make_ursim, make_plugin_host, desk):
-    from omniact_sim_mujoco.drivers import SimCamera, SimCameraConfig
     from omniact_sim_mujoco.world import SimWorld
 
     from omniact_sdk.actions import ResultCode
@@ -31,17 +30,12 @@ def test_pick_and_place_over_ur_rtde_and_the_urcap_socket(make_ursim, make_plugi
     from omniact_sdk.physical.strategies import STRATEGY_BOOK
     from omniact_sdk.skills import SkillContext
 
-    from omniact_ur5e.arm import UR5eArm, UR5eConfig
-    from omniact_ur5e.robotiq import Robotiq2F85, Robotiq2F85Config
+    from omniact_ur5e.ursim.mujoco_world import desk_devices
 
     sim = make_ursim("--world", "tabletop", "--seed", str(desk.seed))
     world = SimWorld.tabletop(desk.seed)
-    arm = UR5eArm(UR5eConfig(host=sim.host, tcp=(0.0, 0.0, 0.145, 0.0, 0.0, 0.0), payload=0.925,
-                             default_tcp_speed=0.25, tcp_acceleration=1.5,
-                             limits={"workspace": {"min": (-0.8, -0.7, 0.0), "max": (0.8, 0.7, 0.8)}}), name="arm")
-    gripper = Robotiq2F85(Robotiq2F85Config(host=sim.host, port=sim.ports["urcap"]), name="gripper")
-    cam = SimCamera(SimCameraConfig(camera="front", width=desk.width, height=desk.height), name="front", world=world)
-    devices = {"arm": arm, "gripper": gripper, "front": cam}
+    devices = desk_devices(sim, world, cameras=("front",), width=desk.width, height=desk.height,
+                           default_tcp_speed=0.25, tcp_acceleration=1.5)
     try:
         for dev in devices.values():
             dev.configure()

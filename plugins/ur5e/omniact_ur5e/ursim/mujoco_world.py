@@ -177,3 +177,23 @@ def desk_calibration(world: Any, camera: str = "front", width: int = WIDTH, heig
                    "tray": {"x": -tray.x, "y": -tray.y, "z": 0.07, "radius": 0.15},
                    "basket": {"x": -basket.x, "y": -basket.y, "z": 0.11, "radius": 0.15}},
     }
+
+
+#: The arm as the emulated desk needs it: the sim's TCP and the 2F-85's payload, a box around the desk.
+DESK_ARM = {"tcp": (0.0, 0.0, 0.145, 0.0, 0.0, 0.0), "payload": 0.925,
+            "limits": {"workspace": {"min": (-0.8, -0.7, 0.0), "max": (0.8, 0.7, 0.8)}}}
+
+
+def desk_devices(sim: Any, world: Any, *, cameras: tuple[str, ...] = ("front", "side"), width: int = WIDTH,
+                 height: int = HEIGHT, **arm_options: Any) -> dict[str, Any]:
+    """``ur5e.arm`` and ``ur5e.robotiq_2f85`` on an emulator started with ``--world tabletop``,
+    and sim cameras on ``world`` (a copy of the same seeded desk, rendered in this process)."""
+    from omniact_sim_mujoco.drivers import SimCamera, SimCameraConfig
+
+    from ..arm import UR5eArm, UR5eConfig
+    from ..robotiq import Robotiq2F85, Robotiq2F85Config
+
+    arm = UR5eArm(UR5eConfig(host=sim.host, **{**DESK_ARM, **arm_options}), name="arm")
+    gripper = Robotiq2F85(Robotiq2F85Config(host=sim.host, port=sim.ports["urcap"]), name="gripper")
+    cams = {c: SimCamera(SimCameraConfig(camera=c, width=width, height=height), name=c, world=world) for c in cameras}
+    return {"arm": arm, "gripper": gripper, **cams}
