@@ -7,6 +7,30 @@ from __future__ import annotations
 FILLERS = frozenset("""uh um erm er hmm ok okay hey hi hello yo please pls plz thanks thank thx cheers kindly
 just quickly real quick maybe perhaps actually basically oh well so alright right sir robot buddy mate dear""".split())
 
+#: Set phrases that carry no request ("what is MQTT, *in a nutshell*?"); dropped like fillers.
+FILLER_PHRASES: tuple[tuple[str, ...], ...] = tuple(tuple(p.split()) for p in (
+    "in a nutshell", "in short", "in brief", "in a word", "by the way", "to be honest", "if you don't mind",
+    "if you do not mind", "if you can", "if you could", "if possible", "when you get a chance",
+    "when you have a moment", "when you get a sec", "when you get a second", "when you can", "for me", "for us",
+    "real quick", "would you be so kind as to", "be so kind as to", "do me a favour and", "do me a favor and",
+    "i was wondering if you could", "i wonder if you could"))
+
+
+def drop_filler_phrases(toks: list[str]) -> list[str]:
+    """The tokens without any of :data:`FILLER_PHRASES`."""
+    out: list[str] = []
+    i = 0
+    while i < len(toks):
+        for phrase in FILLER_PHRASES:
+            if tuple(toks[i:i + len(phrase)]) == phrase:
+                i += len(phrase)
+                break
+        else:
+            out.append(toks[i])
+            i += 1
+    return out
+
+
 DETERMINERS = frozenset("the a an my our your his her their this that these those some any its".split())
 
 PRONOUNS_OBJECT = frozenset("it them those these both one ones".split())

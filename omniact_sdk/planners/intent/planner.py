@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 
 from ...actions import ActionType, PlannerStep, ResultCode, SkillCall, StepAnalysis, StepFeedback
 from ..world import names_of
-from .clauses import split_atoms
+from .clauses import join_atoms, split_atoms
 from .matcher import REPORT_SENTENCES, IntentMatcher, Unmatched
 from .report import ItemRecord, compose_report, describe_item, is_informational, is_physical
 from .resolve import BoundIntent, Question, bind
@@ -153,6 +153,12 @@ class IntentPlanner:
                 if k is not None:
                     atoms_of[i] = [atoms[k]]
                     pointer = k + 1
+            else:  # the atoms a template match joined, should the joined reading not hold
+                j = next((j for j in range(pointer + 1, len(atoms) + 1)
+                          if join_atoms(list(atoms[pointer:j])) == seg.text), None)
+                if j is not None:
+                    atoms_of[i] = list(atoms[pointer:j])
+                    pointer = j
         for u in understand(segments, atoms_of, matcher, semantic):
             if u.question:
                 plan.questions.append(Question(u.text, u.question))

@@ -32,7 +32,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 
 from ...nlu.entities import EntityLinker, Mention, names_of, tokens
-from ...nlu.lexicon import DAY_WORDS, DETERMINERS, ENUM_WORDS, FILLERS, SOURCE_PREPS, TARGET_PREPS
+from ...nlu.lexicon import (DAY_WORDS, DETERMINERS, ENUM_WORDS, FILLERS, SOURCE_PREPS, TARGET_PREPS,
+                            drop_filler_phrases)
 from ...nlu.quantities import Quantity, find_quantities
 from .fields import FieldSpec, excluded_names, resolve_vocabulary, skill_fields
 from .matcher import ClauseMatch, split_fixed
@@ -277,8 +278,26 @@ class MeaningIndex:
             name = self.exemplars[i].skill
             if name not in best or s > best[name][0]:
                 best[name] = (float(s), i)
+        said = set(tokens(text))
+        for name in best:
+            if said & self.name_words(name):  # "what does the encyclopedia say": the skill's own name
+                best[name] = (best[name][0] + NAME_BONUS, best[name][1])
         ranked = sorted(best.items(), key=lambda kv: -kv[1][0])[:top]
         return [Candidate(self.registry.get(n), s, self.exemplars[i]) for n, (s, i) in ranked]
+
+    def name_words(self, skill: str) -> set[str]:
+        """Words of the skill's own name that no other skill uses ("encyclopedia",
+        "weather", "shopping"): lexical evidence the embedding can underrate."""
+        key = ("name", skill)
+        if key not in self._markers:
+            others: set[str] = set()
+            for name in self.cue_words:
+                if name != skill:
+                    others |= self.cue_words[name] | set(name.split("_"))
+            own = set(skill.split("_")) & self.cue_words.get(skill, set())
+            self._markers[key] = tuple(sorted(w for w in own if w not in others and w not in STOPWORDS
+                                              and len(w) > 3))
+        return set(self._markers[key])
 
     def nearest(self, text: str, skill: str) -> list[tuple[float, Exemplar]]:
         v = self.encoder.encode([text])[0]
@@ -324,6 +343,11 @@ class _Fill:
     claimed: set[int] = field(default_factory=set)  # tokens of names a slot took
     from_exemplar: set[str] = field(default_factory=set)  # slots the nearest exemplar filled
     exemplar_sim: float = 0.0
+
+
+#: Added to a skill's score when the request says a word of the skill's own name.
+NAME_BONUS = 0.1
+_PLACE_PREPS = frozenset("in on at into onto from under behind near beside by inside outside over".split())
 
 
 class SemanticParser:
@@ -390,7 +414,8 @@ class SemanticParser:
     # -- one clause ------------------------------------------------------------
     def parse(self, text: str, *, previous: Optional[ClauseParse] = None,
               last_objects: Sequence[str] = ()) -> Optional[ClauseParse]:
-        toks = self._of_phrases(self.linker.numbered(self._spell([t for t in tokens(text) if t not in FILLERS])))
+        toks = self._of_phrases(self.linker.numbered(self._spell(
+            [t for t in drop_filler_phrases(tokens(text)) if t not in FILLERS])))
         if not any(t.isalnum() for t in toks):
             return None
         if previous is not None and "one" in toks:  # "and the entrance one?" -> "and the entrance light?"
@@ -609,25 +634,37 @@ class SemanticParser:
 
     def _forgivable(self, leftover: list[int], toks: list[str], mentions: list[Mention],
                     quantities: list[Quantity], cue: set[str], score: float) -> list[int]:
-        """One stray word in a long, clearly understood clause ("... when you get a *sec*")
-        is chatter; a word in front of a name or of the skill's own noun ("the *garage*
-        light") is an unknown thing and is never forgiven, nor is a number."""
-        if len(leftover) != 1 or score < self.slack_score:
+        """Stray words in a clearly understood clause ("... when you get a *sec*",
+        "where did the sponge *end* up") are chatter. What is never forgiven: a word
+        in front of a name or of the skill's own noun ("the *garage* light"), the
+        head of a noun phrase ("the *window*", "in the *garage*"), a number, a word
+        of another skill, a word no dictionary knows (a name), the first word of the
+        clause (its verb), and more strays than the clause has words understood."""
+        if not leftover or score < self.slack_score:
             return leftover
-        i = leftover[0]
+        english = getattr(self.encoder, "words", lambda: frozenset())()
         content = [t for t in toks if t not in STOPWORDS]
+        if len(content) < 3 + len(leftover) or len(leftover) > 2:
+            return leftover
         starts = {m.start for m in mentions} | {q.start for q in quantities}
-        nxt = i + 1
-        while nxt < len(toks) and toks[nxt] in DETERMINERS:
-            nxt += 1
-        modifies = nxt in starts or (nxt < len(toks) and toks[nxt] in cue and toks[nxt] not in STOPWORDS)
-        modifies = modifies or toks[i - 1] in ("to", "at", "into", "onto", "on", "in")  # "the fan to *turbo*"
-        in_number = any(q.start <= i < q.end for q in quantities)
-        elsewhere = toks[i] in self.index.all_cue  # a word of another skill starts another request
-        named = any(m.start <= i < m.end for m in mentions)
-        if len(content) >= 4 and not modifies and not in_number and not elsewhere and not named and i > 0:
-            return []
-        return leftover
+        for i in leftover:
+            nxt = i + 1
+            while nxt < len(toks) and toks[nxt] in DETERMINERS:
+                nxt += 1
+            modifies = nxt in starts or (nxt < len(toks) and toks[nxt] in cue and toks[nxt] not in STOPWORDS)
+            modifies = modifies or toks[i - 1] in ("to", "at", "into", "onto", "on", "in")  # "the fan to *turbo*"
+            # The head of a noun phrase: after a determiner or a preposition (with its determiner).
+            j = i - 1
+            while j >= 0 and toks[j] in DETERMINERS:
+                j -= 1
+            head = len(leftover) > 1 and (j < i - 1 or (j >= 0 and toks[j] in _PLACE_PREPS))
+            in_number = any(q.start <= i < q.end for q in quantities)
+            elsewhere = toks[i] in self.index.all_cue  # a word of another skill starts another request
+            named = any(m.start <= i < m.end for m in mentions)
+            known = len(leftover) == 1 or toks[i] in english
+            if modifies or head or in_number or elsewhere or named or i == 0 or not known:
+                return leftover
+        return []
 
     def _result(self, cand: Candidate, f: _Fill) -> ClauseParse:
         skill = cand.skill
@@ -997,9 +1034,10 @@ class SemanticParser:
             else:
                 markers = self.index.markers(skill, spec.name)
                 opens = [x for x in free if x.name in OPEN_TEXT and x.name not in f.slots]
-                if markers and (len(opens) > 1 or not spec.required or any(toks[i] in markers for i in content)):
-                    for i in content:
-                        if toks[i] in markers:
+                # A marker may be a word another slot took ("add" is also the action of "add butter").
+                if markers and (len(opens) > 1 or not spec.required or any(t in markers for t in toks)):
+                    for i in range(len(toks)):
+                        if toks[i] in markers and (i in content or i + 1 in content):
                             run = []
                             for j in (j for j in content if j > i):
                                 if run and j != run[-1] + 1:

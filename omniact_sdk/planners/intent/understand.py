@@ -27,7 +27,8 @@ _Y_AFTER_X = re.compile(r"^(?P<y>.+?),?\s+(?:but )?(?:only )?after (?!that\b|thi
 _Y_BEFORE_X = re.compile(r"^(?P<y>.+?),?\s+but (?:first|before that)\s*,?\s*(?P<x>.+)$", re.I | re.S)
 #: A statement about the situation, not a request ("I'm expecting a delivery").
 _STATEMENT = re.compile(r"^(?!i want|i need|i'd like|i would like|we need|we want)"
-                        r"(?:i'm|i am|we're|we are|i've|we've|i have|we have|i just|i \w+ed\b|my \w+(?:'s| is| are)|"
+                        r"(?:i'm|i am|we're|we are|i've|we've|i have|we have|i just|i \w+ed\b|my \w+(?:'s|'re| is| are)(?:n't)?|"
+                        r"my \w+ (?:isn't|aren't|was|were|wasn't|weren't|has|have|hasn't|haven't)|"
                         r"the \w+(?:'s| is| are)|it's|it is|that's|there's|she's|he's|they're|i think|i guess|"
                         r"looks like|seems|(?:someone|somebody|everyone|everybody|nobody|no one)(?:'s| is| has)|"
                         r"just (?:got|came|finished|woke|arrived)|can't \w+|cannot \w+|"
@@ -96,6 +97,16 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
                 continue
             if not semantic.plausible_wildcards(seg) or (alt is not None and alt.skill is seg.skill and
                                                          alt.problem.startswith(("option:", "ambiguous:"))):
+                joined = atoms_of.get(i, [])
+                if len(joined) > 1 and not semantic.plausible_wildcards(seg):
+                    # "turn off the {audio_type}" swallowed "living room light and put on some rain
+                    # sounds": read the clauses it joined on their own instead.
+                    parsed = _parse_run(joined, matcher, semantic, previous, last_objects)
+                    if all(u.matches or u.context_only for u in parsed):
+                        out.extend(parsed)
+                        previous, last_objects = _last_reading(parsed, previous, last_objects)
+                        i += 1
+                        continue
                 out.append(_question(seg.text, alt, matcher, semantic))
                 i += 1
                 continue
@@ -130,11 +141,7 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
             out.extend(Understood(a.text, question=matcher.question_for(a.text)) for a in run)
             continue
         out.extend(_parse_run(run, matcher, semantic, previous, last_objects))
-        for u in reversed(out):
-            if u.matches:
-                last_objects = _objects_of(u.matches) or last_objects
-                previous = ClauseParse(skill=u.matches[0].skill, score=1.0, matches=u.matches)  # type: ignore[arg-type]
-                break
+        previous, last_objects = _last_reading(out, previous, last_objects)
     # Statements that set the scene ("I'm expecting a delivery") are context, when
     # something else in the request is a request.
     acted = any(u.matches for u in out)
@@ -142,6 +149,17 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
         if u.question and acted and _STATEMENT.match(u.text.strip(" -–—").lower()):
             u.question, u.context_only = "", True
     return out
+
+
+def _last_reading(done: Sequence[Understood], previous: Optional[ClauseParse],
+                  last_objects: list[str]) -> tuple[Optional[ClauseParse], list[str]]:
+    """What the next clause's pronouns and ellipses refer to: the last clause understood."""
+    for u in reversed(done):
+        if u.matches:
+            skill = u.matches[0].skill
+            return (ClauseParse(skill=skill, score=1.0, matches=u.matches),  # type: ignore[arg-type]
+                    _objects_of(u.matches) or last_objects)
+    return previous, last_objects
 
 
 def _has_content(text: str) -> bool:
@@ -270,7 +288,12 @@ MAX_REQUEST_CHARS = 1000
 _CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")
 
 
+#: Addressing the robot first ("Arm, take the mug ...", "hey robot: lights off").
+_VOCATIVE = re.compile(r"^(?:(?:hey|hi|ok|okay|yo)\s+)?(?:robot|arm|assistant|buddy|omniact)\s*[,!:;.]+\s*", re.I)
+
+
 def clean_request(request: str) -> str:
-    """Control characters out, whitespace collapsed; "" when nothing is left."""
-    text = _CONTROL.sub(" ", request or "")
-    return " ".join(text.split())
+    """Control characters out, whitespace collapsed, a leading address to the
+    robot dropped; "" when nothing is left."""
+    text = " ".join(_CONTROL.sub(" ", request or "").split())
+    return _VOCATIVE.sub("", text, count=1)
