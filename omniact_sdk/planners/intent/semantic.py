@@ -57,7 +57,7 @@ go get make let know want need think guess mind time moment currently
 first firstly next lastly afterwards meanwhile anyway anyways exactly actually honestly literally basically
 already still yet ever even though sure sec second minute bit real quick quickly soon whenever gone
 looks like seems seem feel feels would love like'd i'd you'd we'd could've kind sort
-have has had having once around instead anything something way bump crank ever""".split())
+have has had having once around instead anything something way bump crank ever much""".split())
 
 #: Words that introduce a free-text value, by parameter name; a skill can say it with
 #: ``Field(json_schema_extra={"introduced_by": [...]})``.
@@ -85,6 +85,8 @@ MASK = "something"
 #: skill itself uses (its examples, templates, description): "music", "tech".
 OPEN_TEXT = frozenset({"query", "message", "content", "title", "location", "timezone", "track", "item", "name",
                        "entity_id", "tracking_number", "text", "note", "option_text"})
+#: Free-text places a later "there" can refer back to.
+PLACE_SLOTS = ("location", "timezone")
 TIME_SLOTS = frozenset({"start", "end", "day", "date", "when"})
 
 
@@ -587,10 +589,18 @@ class SemanticParser:
                     f.slots[slot] = value
                     f.said[slot] = str(value)
         self._fill_time(specs, toks, f)
+        self._fill_there(specs, toks, f, previous or inherit)
         self._fill_from_exemplar(specs, f, nearest, toks)
         self._apply_level_rule(skill, toks, quantities, f)
         self._fill_free_text(skill.name, specs, toks, f, cue)
         self._check_options(specs, f)
+        # A name another slot's value was read from ("home" of "to *home* mode" is the option)
+        # is explained whole: the rest of it ("mode") says what kind of value that was.
+        for m in mentions:
+            span = set(range(m.start, m.end))
+            if span & f.unclaimed and span & f.used:
+                f.unclaimed -= span
+                f.used |= span
         # Every content word must be explained.
         in_quantity = {i for q in quantities for i in range(q.start, q.end)}
         stems = self.index.cue_stems(skill.name)
@@ -1061,6 +1071,19 @@ class SemanticParser:
                 f.wild.append(spec.name)
                 f.used.update(range(lo, hi + 1))
                 content = [i for i in content if i < lo or i > hi]
+
+    def _fill_there(self, specs: Mapping[str, FieldSpec], toks: list[str], f: _Fill,
+                    previous: Optional[ClauseParse]) -> None:
+        """ "What's the time in Shanghai, and the weather *there*?": the place the clause
+        before named fills this clause's place."""
+        if previous is None or "there" not in toks or toks.index("there") in f.used:
+            return
+        place = next((str(m.slots[k]) for m in previous.matches for k in PLACE_SLOTS if m.slots.get(k)), "")
+        open_places = [n for n in specs if n in PLACE_SLOTS and n not in f.slots]
+        if place and open_places:
+            f.slots[open_places[0]] = place
+            f.said[open_places[0]] = "there"
+            f.used.add(toks.index("there"))
 
     def _introduced(self, skill: str, name: str, toks: list[str], start: int) -> bool:
         own = cue_only(self.index, skill) | set(self.index.markers(skill, name)) | INFO_VERBS

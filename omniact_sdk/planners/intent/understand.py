@@ -29,10 +29,18 @@ _Y_BEFORE_X = re.compile(r"^(?P<y>.+?),?\s+but (?:first|before that)\s*,?\s*(?P<
 _STATEMENT = re.compile(r"^(?!i want|i need|i'd like|i would like|we need|we want)"
                         r"(?:i'm|i am|we're|we are|i've|we've|i have|we have|i just|i \w+ed\b|my \w+(?:'s|'re| is| are)(?:n't)?|"
                         r"my \w+ (?:isn't|aren't|was|were|wasn't|weren't|has|have|hasn't|haven't)|"
-                        r"the \w+(?:'s| is| are)|it's|it is|that's|there's|she's|he's|they're|i think|i guess|"
+                        r"the \w+(?: \w+)?(?:'s| is| are)|it's|it is|that's|there's|she's|he's|they're|i think|i guess|"
                         r"looks like|seems|(?:someone|somebody|everyone|everybody|nobody|no one)(?:'s| is| has)|"
                         r"just (?:got|came|finished|woke|arrived)|can't \w+|cannot \w+|"
                         r"(?:phew|whew|ugh|hmm+|wow|ah+|oops|yay|lol|omg|gosh|jeez|brr+|sigh|argh|meh|yikes)$)\b")
+_INTERJECTION = re.compile(r"^(?:(?:phew|whew|ugh|hmm+|wow|ah+|oh|oops|gosh|jeez|brr+|sigh|argh|meh|yikes|man|"
+                           r"honestly|well)\b[\s,!.]*)+")
+
+
+def is_statement(text: str) -> bool:
+    """A remark about the situation ("ugh, the light's way too harsh"), not a request."""
+    t = text.strip(" -–—").lower()
+    return bool(_STATEMENT.match(t) or _STATEMENT.match(_INTERJECTION.sub("", t)))
 
 
 def reorder(request: str) -> str:
@@ -132,10 +140,11 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
             i += 1
         # Atoms of function words only ("go", "thank you", "so um") carry no request of their own,
         # unless the run is nothing else.
-        if any(_has_content(a.text) for a in run):
-            run = [a for a in run if _has_content(a.text)] if all(
-                _has_content(a.text) or not _joins(a.text) for a in run) else run
-        if not run or (not any(_has_content(a.text) for a in run) and len(segments) > 1):
+        said = {a.text: _has_content(a.text) or _sure_request(a.text, semantic, previous) for a in run}
+        if any(said.values()):
+            run = [a for a in run if said[a.text]] if all(
+                said[a.text] or not _joins(a.text) for a in run) else run
+        if not run or (not any(said[a.text] for a in run) and len(segments) > 1):
             continue
         if semantic is None:
             out.extend(Understood(a.text, question=matcher.question_for(a.text)) for a in run)
@@ -146,8 +155,16 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
     # something else in the request is a request.
     acted = any(u.matches for u in out)
     for u in out:
-        if u.question and acted and _STATEMENT.match(u.text.strip(" -–—").lower()):
+        if u.question and acted and is_statement(u.text):
             u.question, u.context_only = "", True
+    # "It's way too quiet in here. Some music maybe?": the remark gives the reason, the
+    # request says what to do; the remark's own reading of the same skill is dropped.
+    asked_for = {m.skill.name for u in out if u.matches and not is_statement(u.text) for m in u.matches
+                 if m.skill is not None}
+    for u in out:
+        if u.matches and is_statement(u.text) and any(m.skill is not None and m.skill.name in asked_for
+                                                      for m in u.matches):
+            u.matches, u.context_only = [], True
     return out
 
 
@@ -167,6 +184,14 @@ def _has_content(text: str) -> bool:
     from .semantic import STOPWORDS
 
     return any(t not in STOPWORDS and t not in FILLERS for t in tokens(text))
+
+
+def _sure_request(text: str, semantic: Optional[SemanticParser], previous: Optional[ClauseParse]) -> bool:
+    """Function words only, yet unmistakably a request ("also, what time is it there?")."""
+    if semantic is None:
+        return False
+    parse = semantic.parse(text, previous=previous)
+    return parse is not None and not parse.problem and parse.score >= semantic.sure
 
 
 def _joins(text: str) -> bool:
@@ -202,7 +227,7 @@ def _parse_run(run: Sequence[Atom], matcher: IntentMatcher, semantic: SemanticPa
             elif width == 1:
                 # A statement that is not a request ("my grandson is coming over") is cheap to leave
                 # as context; an unparsed request is not.
-                cost = 3.0 if _STATEMENT.match(text.strip(" -–—").lower()) else 100.0
+                cost = 3.0 if is_statement(text) else 100.0
                 step, nprev, nobjs = _question(text, parse, matcher, semantic), prev, objs
             else:
                 continue
