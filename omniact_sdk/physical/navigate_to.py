@@ -68,6 +68,9 @@ class NavigateTo(Skill):
         'make your way to the sofa',
         'wait by the front door',
         'stay in the kitchen',
+        'come over to the sofa',
+        'come to the kitchen',
+        'scoot over to the entrance',
     )
     sentences = (
         "(go|move|navigate|drive|head) [over] to [the] {target_location} [area]",

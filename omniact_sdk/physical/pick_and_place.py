@@ -49,6 +49,12 @@ class PickAndPlace(Skill):
         'get the book out of the basket and onto the table',
         'bring the bottle over to the tray',
         'grab the cup and put it on the table',
+        'tuck the remote away in the basket',
+        'pop the mug onto the tray',
+        'stash the book in the basket',
+        'toss the sponge into the basket',
+        'leave the bottle on the table',
+        'return the cup to the tray',
     )
     sentences = (
         "(put|place|move) [the] {item_name} (from|off|out of) [the] {source} (in|into|onto|on|to) [the] {target}",
