@@ -55,6 +55,7 @@ class MqttConnection:
         reconnect_min_delay: float = 0.2,
         reconnect_max_delay: float = 5.0,
         on_change: Optional[Callable[[], None]] = None,
+        birth: Optional[tuple[str, str]] = None,
     ) -> None:
         mqtt = paho()
         self.address = address
@@ -65,6 +66,7 @@ class MqttConnection:
         self._barriers: dict[str, threading.Event] = {}
         self._sync_topic = f"omniact/_sync/{self.client_id}"
         self._on_change = on_change  # told about every connect and disconnect
+        self._birth = birth  # (topic, payload) published after every (re)connect
         self.last_error: str = "not connected yet"
         self.connects = 0
         self._closed = False
@@ -162,6 +164,8 @@ class MqttConnection:
         with self._lock:
             subs = [(self._sync_topic, 1), *self._subs.items()]
         client.subscribe(subs)
+        if self._birth is not None:  # after subscribing: the answers (re-announcements) must reach us
+            client.publish(self._birth[0], self._birth[1], qos=1, retain=False)
         self.connects += 1
         self.last_error = ""
         self._connected.set()

@@ -15,7 +15,9 @@ from omniact_sdk.actions import ResultCode
 from .client import MqttConnection
 from .devices import DeviceSpec
 from .directory import DeviceDirectory
-from .discovery import UnsupportedDevice, from_homeassistant, from_zigbee2mqtt
+from .discovery import parse_homeassistant
+from .tasmota import from_tasmota, parse_tasmota_topic
+from .zigbee2mqtt import from_zigbee2mqtt
 from .settings import BrokerAddress, MqttSettings, load_settings, parse_url
 
 if TYPE_CHECKING:
@@ -27,6 +29,7 @@ log = logging.getLogger("omniact.iot_mqtt.hub")
 
 RESOURCE_KEY = "iot_mqtt.client"
 UNKNOWN_AVAILABILITY_WAIT = 1.0  # seconds
+STATE_REQUEST_WAIT = 1.0  # seconds to wait for the answer to a /get (STATE) request
 
 
 @dataclass
@@ -54,6 +57,8 @@ class MqttHub:
         self._synced_at = 0.0
         self.embedded: Optional["EmbeddedBroker"] = None
         self.rejected: dict[str, str] = {}  # discovery topic -> why it was not usable
+        self._z2m: dict[str, bytes] = {}  # bridge/devices, bridge/groups, bridge/info payloads
+        self._conflicts_logged: set[str] = set()
         self._conn: Optional[MqttConnection] = None
         self.error: str = ""
 
@@ -92,6 +97,7 @@ class MqttHub:
                 cert_file=s.cert_file, key_file=s.key_file, tls_insecure=s.tls_insecure,
                 reconnect_min_delay=s.reconnect_min_delay, reconnect_max_delay=s.reconnect_max_delay,
                 on_change=self.directory.poke,
+                birth=(f"{s.discovery_prefix}/status", "online") if s.birth_message else None,
             )
         except Exception as exc:  # missing extra, bad TLS file, unset password variable
             self.error = f"MQTT not usable: {exc}"
@@ -100,7 +106,10 @@ class MqttHub:
         conn.subscribe(f"{s.discovery_prefix}/+/+/config", self._on_config)
         conn.subscribe(f"{s.discovery_prefix}/+/+/+/config", self._on_config)
         if s.zigbee2mqtt_base_topic:
-            conn.subscribe(f"{s.zigbee2mqtt_base_topic}/bridge/devices", self._on_z2m_devices)
+            for part in ("devices", "groups", "info"):
+                conn.subscribe(f"{s.zigbee2mqtt_base_topic}/bridge/{part}", self._on_z2m_bridge)
+        if s.tasmota_discovery_prefix:
+            conn.subscribe(f"{s.tasmota_discovery_prefix}/+/config", self._on_tasmota)
         self._conn = conn
         conn.start()
         return self
@@ -153,31 +162,74 @@ class MqttHub:
         return self.directory.devices(kind)
 
     # -- discovery handlers (network thread) -----------------------------------
+    def _reject(self, topic: str, reason: str) -> None:
+        """Keep why an announcement was not usable; log it once per topic and reason."""
+        if self.rejected.get(topic) != reason:
+            log.warning("ignored %s", reason)
+        self.rejected[topic] = reason
+
     def _on_config(self, topic: str, payload: bytes) -> None:
+        if not payload:
+            self.rejected.pop(topic, None)
+            self.directory.remove_source(topic)
+            return
+        specs, problems = parse_homeassistant(topic, payload, self.settings.discovery_prefix)
+        if problems:
+            self._reject(topic, "; ".join(problems))
+        else:
+            self.rejected.pop(topic, None)
+        if specs or not problems:  # a config that changed into something unusable keeps nothing
+            self._replace(topic, specs)
+        else:
+            self.directory.remove_source(topic)
+
+    def _on_tasmota(self, topic: str, payload: bytes) -> None:
+        prefix = self.settings.tasmota_discovery_prefix or "tasmota/discovery"
+        if not parse_tasmota_topic(topic, prefix):
+            return
         if not payload:
             self.directory.remove_source(topic)
             return
         try:
-            spec = from_homeassistant(topic, payload, self.settings.discovery_prefix)
-        except UnsupportedDevice as exc:
-            self.rejected[topic] = str(exc)
-            log.info("ignored %s", exc)
+            specs = from_tasmota(topic, payload)
+        except ValueError as exc:
+            self._reject(topic, str(exc))
+            self.directory.remove_source(topic)
             return
-        if spec is not None:
-            self._add(spec)
+        self.rejected.pop(topic, None)
+        self._replace(topic, specs)
 
-    def _on_z2m_devices(self, topic: str, payload: bytes) -> None:
-        for spec in from_zigbee2mqtt(payload, self.settings.zigbee2mqtt_base_topic or "zigbee2mqtt"):
-            self._add(spec)
+    def _on_z2m_bridge(self, topic: str, payload: bytes) -> None:
+        base = self.settings.zigbee2mqtt_base_topic or "zigbee2mqtt"
+        self._z2m[topic.rsplit("/", 1)[-1]] = payload
+        info = None
+        if self._z2m.get("info"):
+            try:
+                info = json.loads(self._z2m["info"])
+            except ValueError:
+                self._reject(topic, f"{base}/bridge/info is not JSON")
+        specs = from_zigbee2mqtt(self._z2m.get("devices", b""), base, info=info, groups=self._z2m.get("groups", b""))
+        self._replace(f"{base}/bridge", specs)
 
-    def _add(self, spec: DeviceSpec) -> None:
+    def _replace(self, source: str, specs: list[DeviceSpec]) -> None:
+        """The devices announced on ``source`` are now exactly ``specs``."""
+        kept = tuple(s.uid for s in specs if self._add(s))
+        self.directory.remove_source(source, keep=kept)
+        for key, clash in self.directory.conflicts().items():
+            if key not in self._conflicts_logged:
+                self._conflicts_logged.add(key)
+                log.warning("name conflict: %s", "; ".join(f"{s.name!r} id {s.uid!r} from {s.source_topic}"
+                                                           for s in clash))
+
+    def _add(self, spec: DeviceSpec) -> bool:
         if not self.directory.upsert(spec):
-            return
+            return False
         assert self._conn is not None
-        for topic in [*spec.state_fields, *(a.topic for a in spec.availability)]:
+        for topic in spec.subscribe_topics():
             with self._routes_lock:
                 self._routes.setdefault(topic, set()).add(spec.uid)
             self._conn.subscribe(topic, self._on_device_message)
+        return True
 
     def _on_device_message(self, topic: str, payload: bytes) -> None:
         with self._routes_lock:
@@ -195,7 +247,23 @@ class MqttHub:
             if topic in spec.state_fields:
                 values = spec.read(topic, payload)
                 if values:
-                    self.directory.on_state(uid, values)
+                    self.directory.on_state(uid, values, confirming=spec.confirms(topic))
+
+    def current_state(self, spec: DeviceSpec, timeout: float) -> dict[str, Any]:
+        """The device's state, asked for first (Zigbee2MQTT ``/get``, Tasmota
+        ``STATE``) when none has come or it is older than ``state_refresh_after``:
+        Zigbee2MQTT does not retain state, so a relative command would otherwise
+        start from nothing."""
+        directory = self.directory
+        age = directory.state_age(spec.uid)
+        fresh = age is not None and age <= self.settings.state_refresh_after
+        if spec.get_request is None or fresh or self._conn is None or not self.connected:
+            return directory.snapshot(spec.uid)[0]
+        before = directory.updated_at(spec.uid)
+        topic, payload = spec.get_request
+        if self._conn.publish(topic, payload, qos=self.settings.command_qos):
+            directory.wait(lambda: directory.updated_at(spec.uid) != before, min(timeout, STATE_REQUEST_WAIT))
+        return directory.snapshot(spec.uid)[0]
 
     # -- commands ----------------------------------------------------------------
     def execute(
@@ -230,7 +298,11 @@ class MqttHub:
         assert self._conn is not None
         for topic, payload in publishes:
             data = payload if isinstance(payload, (str, bytes)) else json.dumps(payload)
-            if not self._conn.publish(topic, data, qos=self.settings.command_qos):
+            try:
+                sent = self._conn.publish(topic, data, qos=self.settings.command_qos)
+            except ValueError as exc:  # paho refuses the topic; discovery checks make this a last line
+                return done(ResultCode.REJECTED, f"cannot send to {topic!r}: {exc}", seq0)
+            if not sent:
                 return done(ResultCode.UNAVAILABLE, f"could not publish to {topic}: {self.last_error()}", seq0)
 
         seen = seq0

@@ -34,6 +34,16 @@ class MqttSettings(BaseModel):
     keepalive: int = Field(default=30, ge=5, le=3600)
     discovery_prefix: str = Field(default="homeassistant", min_length=1)
     zigbee2mqtt_base_topic: Optional[str] = Field(default="zigbee2mqtt", description="None disables Zigbee2MQTT")
+    tasmota_discovery_prefix: Optional[str] = Field(
+        default="tasmota/discovery", description="Tasmota's native discovery topic prefix; None disables Tasmota")
+    birth_message: bool = Field(
+        default=True,
+        description="publish Home Assistant's birth message (<discovery_prefix>/status 'online') on every connect, "
+        "so that devices which announce only on it (not retained) are found")
+    state_refresh_after: float = Field(
+        default=60.0, ge=0, le=86400,
+        description="before a relative command (toggle, brighten, dim), ask a device that can be asked "
+        "(Zigbee2MQTT /get, Tasmota STATE) for its state when none came or the last is older than this (seconds)")
     command_qos: int = Field(
         default=0, ge=0, le=2,
         description="QoS of commands; success is judged by the state echo, not by the broker's PUBACK",

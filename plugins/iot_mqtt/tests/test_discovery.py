@@ -74,12 +74,12 @@ def test_unsupported_announcements_are_reported_not_fatal(broker_url, topics, ma
     prefix = topics["discovery_prefix"]
     dev = RawDevice(broker_url)
     try:
-        dev.publish(f"{prefix}/light/old/config", {"name": "Old Lamp", "cmd_t": "old/set"})  # default schema
+        dev.publish(f"{prefix}/light/old/config", {"name": "Old Lamp", "cmd_t": "old/set", "schema": "basic"})
         dev.publish(f"{prefix}/select/bad/config", b"{not json")
         ctx = make_ctx(settings_for(broker_url, topics))
         hub = MqttHub.from_context(ctx)
         assert hub.ready(3) is None
-        assert "JSON schema" in hub.rejected[f"{prefix}/light/old/config"]
+        assert "'basic' is not one of Home Assistant's" in hub.rejected[f"{prefix}/light/old/config"]
         assert "not JSON" in hub.rejected[f"{prefix}/select/bad/config"]
         assert call(ctx, "control_light", device="old lamp", action="on").code is ResultCode.NOT_FOUND
     finally:

@@ -17,16 +17,18 @@ SKILLS = {
     "iot_mqtt.air_conditioner": "control_air_conditioner",
     "iot_mqtt.audio_player": "play_audio",
     "iot_mqtt.home_mode": "set_home_mode",
+    "iot_mqtt.switch": "control_switch",
 }
 PARAMS = {
-    "control_light": ["device", "action", "brightness"],
+    "control_light": ["device", "action", "brightness", "color_temp", "color"],
+    "control_switch": ["device", "action"],
     "control_air_conditioner": ["action", "temperature", "fan_speed"],
     "play_audio": ["action", "audio_type", "track", "volume"],
     "set_home_mode": ["device", "option_id", "option_text"],
 }
 
 
-def test_four_entry_points_each_register_their_skill(make_plugin_host):
+def test_five_entry_points_each_register_their_skill(make_plugin_host):
     registry = make_plugin_host("iot_mqtt.*").skills()
     for plugin, skill in SKILLS.items():
         assert skill in registry and registry.owner(skill) == plugin
@@ -75,8 +77,10 @@ def test_importing_the_plugin_does_no_io_and_skips_paho():
             "sys.addaudithook(audit)\n"
             "import omniact_iot_mqtt.skills.light, omniact_iot_mqtt.skills.air_conditioner\n"
             "import omniact_iot_mqtt.skills.audio_player, omniact_iot_mqtt.skills.home_mode\n"
+            "import omniact_iot_mqtt.skills.switch, omniact_iot_mqtt.discovery, omniact_iot_mqtt.tasmota\n"
             "import omniact_iot_mqtt.simulators, omniact_iot_mqtt.embedded\n"
-            "assert 'paho' not in sys.modules and 'amqtt' not in sys.modules, sorted(sys.modules)\n")
+            "assert 'paho' not in sys.modules and 'amqtt' not in sys.modules, sorted(sys.modules)\n"
+            "assert 'jinja2' not in sys.modules, 'jinja2 is imported when the first template is compiled'\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
 
 
@@ -103,7 +107,7 @@ def test_sentences_name_real_fields_and_valid_fixed_values(make_plugin_host, ski
         for key in values:
             assert key in PARAMS[skill], (sentence, key)
         if values:  # the fixed values validate against the Params model
-            sample = {"device": "x", "action": "on"} if skill == "control_light" else {}
+            sample = {"device": "x", "action": "on"} if skill in ("control_light", "control_switch") else {}
             if skill == "control_air_conditioner":
                 sample = {"action": "on"}
             if skill == "set_home_mode":  # a mode call must name its option (the clause's slot does)

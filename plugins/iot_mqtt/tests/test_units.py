@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from omniact_iot_mqtt.devices import Availability, template_key
+from omniact_iot_mqtt.devices import Availability
 from omniact_iot_mqtt.discovery import UnsupportedDevice, expand, from_homeassistant, from_zigbee2mqtt
 from omniact_iot_mqtt.settings import MqttSettings, load_settings, parse_url
 from omniact_iot_mqtt.skills.home_mode import option_key
@@ -34,12 +34,21 @@ def test_password_from_environment(monkeypatch):
     assert s.resolved_password() == "hunter2"
 
 
-def test_templates():
-    assert template_key("{{ value_json.mode }}") == "mode"
-    assert template_key("{{value_json['fan mode']}}") == "fan mode"
-    assert template_key(None) is None
-    with pytest.raises(ValueError, match="unsupported template"):
-        template_key("{{ value_json.t | float * 2 }}")
+def test_templates_are_jinja2_in_a_sandbox():
+    from omniact_iot_mqtt.templates import TemplateError, compile_template
+
+    assert compile_template("{{ value_json.mode }}").render_value(b'{"mode": "cool"}') == "cool"
+    assert compile_template("{{value_json['fan mode']}}").render_value(b'{"fan mode": "low"}') == "low"
+    assert compile_template("{{ value_json.t | float * 2 }}").render_value(b'{"t": 10.5}') == "21.0"
+    assert compile_template("{{ 'ON' if value_json.POWER == 'on' else 'OFF' }}").render_value(b'{"POWER":"on"}') == "ON"
+    assert compile_template("{{ value | int * 10 }}").render_value(b"7") == "70"
+    assert compile_template('{"mode": "{{ value }}"}').render(value="heat") == '{"mode": "heat"}'
+    assert compile_template("{{ value_json.missing }}").render_value(b"{}") is None  # absent key: no value
+    assert compile_template(None) is None and compile_template("{{ value }}") is None  # raw payload
+    with pytest.raises(TemplateError, match="does not compile"):
+        compile_template("{{ value_json.x ")
+    with pytest.raises(TemplateError):  # the sandbox: no reaching into Python from a network template
+        compile_template("{{ value.__class__.__mro__[1].__subclasses__() }}").render_value(b"x")
 
 
 def test_abbreviations_and_base_topic():
@@ -64,12 +73,13 @@ def test_zigbee2mqtt_device_list():
                {"friendly_name": "hall/bulb", "ieee_address": "0x1",
                 "definition": {"exposes": [{"type": "light", "features": [
                     {"property": "state"}, {"property": "brightness", "value_max": 254}]}]}},
-               {"friendly_name": "plug", "definition": {"exposes": [{"type": "switch"}]}}]
+               {"friendly_name": "plug", "definition": {"exposes": [{"type": "switch"}]}}]  # no state feature
     [light] = from_zigbee2mqtt(json.dumps(devices).encode(), "z2m")
     assert (light.command_topic, light.capabilities["brightness_scale"]) == ("z2m/hall/bulb/set", 254)
     assert list(light.state_fields) == ["z2m/hall/bulb"]
     avail = light.availability[0]
     assert avail.parse(b'{"state":"online"}') is True and avail.parse(b"offline") is False
+    assert light.availability_required is False  # Zigbee2MQTT's availability feature is off by default
 
 
 def test_availability_payloads():
@@ -79,7 +89,8 @@ def test_availability_payloads():
 
 def test_light_plans_in_device_units():
     spec = from_zigbee2mqtt(json.dumps([{"friendly_name": "b", "definition": {"exposes": [
-        {"type": "light", "features": [{"property": "brightness", "value_max": 254}]}]}}]).encode(), "z")[0]
+        {"type": "light", "features": [{"property": "state"}, {"property": "brightness", "value_max": 254}]}]}}]).encode(),
+        "z")[0]
     cmd, expect = plan_light(spec, LightParams(device="b", action="on", brightness=80), {})
     assert cmd == {"state": "ON", "brightness": 203} == expect
     cmd, _ = plan_light(spec, LightParams(device="b", action="brighten"), {"state": "ON", "brightness": 254})

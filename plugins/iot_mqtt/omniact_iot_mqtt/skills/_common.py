@@ -1,4 +1,4 @@
-"""What the four device skills share: getting the hub, picking the device,
+"""What the device skills share: getting the hub, picking the device,
 time budgets and the shape of the result ``data``."""
 
 from __future__ import annotations
@@ -9,8 +9,9 @@ from omniact_sdk.actions import ResultCode, SkillResult
 from omniact_sdk.errors import ConfigError, SkillFailure
 from omniact_sdk.skills import Skill, SkillContext
 
+from ..commands import CommandError, encode
 from ..devices import DeviceSpec, normalize_name
-from ..directory import AmbiguousDevice, UnknownDevice
+from ..directory import AmbiguousDevice, DeviceConflict, UnknownDevice
 from ..hub import CommandOutcome, MqttHub
 
 
@@ -41,6 +42,11 @@ class MqttSkill(Skill):
             return exc.to_result()
         except UnknownDevice as exc:
             return SkillResult.failure(ResultCode.NOT_FOUND, str(exc), device=exc.name, known=exc.known)
+        except DeviceConflict as exc:
+            return SkillResult.failure(ResultCode.INVALID, str(exc), device=exc.name, candidates=exc.candidates,
+                                       conflict=exc.sources)
+        except CommandError as exc:
+            return SkillResult.failure(ResultCode.REJECTED, str(exc))
         except AmbiguousDevice as exc:
             return SkillResult.failure(ResultCode.INVALID, str(exc), device=exc.name, candidates=exc.candidates)
 
@@ -90,3 +96,17 @@ def verified(
         "elapsed_ms": round(outcome.elapsed_s * 1000, 2),
     }
     return SkillResult(code=outcome.code, message=outcome.message, data=data)
+
+
+def send_verified(
+    hub: MqttHub,
+    spec: DeviceSpec,
+    want: dict[str, Any],
+    matches: Callable[[dict[str, Any]], bool],
+    requested: dict[str, Any],
+    view: Callable[[dict[str, Any]], dict[str, Any]],
+    ctx: SkillContext,
+    timeout: float,
+) -> SkillResult:
+    """:func:`verified` for a wanted state, encoded for the device's protocol."""
+    return verified(hub, spec, encode(spec, want), matches, requested, view, ctx, timeout)

@@ -1,6 +1,8 @@
 """``control_air_conditioner(action, temperature, fan_speed)``, alias
 ``control_AC``: a Home Assistant MQTT ``climate`` device (mode, target
-temperature and fan mode each on their own command topic)."""
+temperature and fan mode each on their own command topic, each payload
+rendered by its ``*_command_template`` when the device has one; on/off also
+on ``power_command_topic`` when announced)."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillContext, SkillParams
 
+from ..commands import render_command
 from ..devices import CLIMATE, DeviceSpec
 from ..hub import MqttHub
 from ._common import MqttSkill, pick_device, verified
@@ -108,11 +111,16 @@ def plan_climate(spec: DeviceSpec, params: AirConditionerParams,
             raise SkillFailure(ResultCode.REJECTED, f"{spec.name} announces no mode other than off")
     else:
         mode = params.action
+    if "power" in topics and params.action != "set":  # power_command_topic: on/off beside the mode
+        word = caps.get("payload_off", "OFF") if mode == "off" else caps.get("payload_on", "ON")
+        publishes.append((topics["power"], render_command(spec, "power", word)))
+        if mode == "off" and "off" not in modes:
+            mode = None  # switched off by the power topic alone
     if mode is not None:
         if mode not in modes:
             raise SkillFailure(ResultCode.REJECTED, f"{spec.name} has no {mode!r} mode; modes: {', '.join(modes)}",
                           device=spec.name, modes=modes)
-        publishes.append((topics["mode"], mode))
+        publishes.append((topics["mode"], render_command(spec, "mode", mode)))
         expect["mode"] = mode
     if params.temperature is not None:
         lo, hi = float(caps.get("min_temp", 7)), float(caps.get("max_temp", 35))
@@ -124,7 +132,7 @@ def plan_climate(spec: DeviceSpec, params: AirConditionerParams,
             raise SkillFailure(ResultCode.REJECTED, f"{spec.name} does not accept a target temperature")
         step = float(caps.get("temp_step", 1.0)) or 1.0
         target = round(round(params.temperature / step) * step, 2)
-        publishes.append((topics["temperature"], f"{target:g}"))
+        publishes.append((topics["temperature"], render_command(spec, "temperature", target)))
         expect["temperature"] = target
     if params.fan_speed is not None:
         fan_modes: list[str] = caps.get("fan_modes", [])
@@ -132,7 +140,7 @@ def plan_climate(spec: DeviceSpec, params: AirConditionerParams,
             raise SkillFailure(ResultCode.REJECTED,
                           f"{spec.name} has no fan speed {params.fan_speed!r}; speeds: {', '.join(fan_modes) or 'none'}",
                           device=spec.name, fan_modes=fan_modes)
-        publishes.append((topics["fan_mode"], params.fan_speed))
+        publishes.append((topics["fan_mode"], render_command(spec, "fan_mode", params.fan_speed)))
         expect["fan_mode"] = params.fan_speed
     return publishes, expect
 

@@ -14,6 +14,7 @@ from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillContext, SkillParams
 
+from ..commands import render_command
 from ..devices import SELECT, DeviceSpec
 from ..hub import MqttHub
 from ._common import MqttSkill, pick_device, verified
@@ -76,7 +77,8 @@ class SetHomeMode(MqttSkill):
         spec = pick_device(hub, SELECT, params.device, None, ())
         option = choose_option(spec, params.option_id, params.option_text)
         requested = {"option": option, "option_id": spec.capabilities["options"].index(option) + 1}
-        return verified(hub, spec, [(spec.command_topic, option)], lambda v: v.get("option") == option,
+        publishes = [(spec.command_topic, render_command(spec, "option", option))]
+        return verified(hub, spec, publishes, lambda v: v.get("option") == option,
                         requested, lambda v: {"option": v.get("option")}, ctx, timeout)
 
 

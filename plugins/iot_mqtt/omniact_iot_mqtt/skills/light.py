@@ -1,6 +1,8 @@
-"""``control_light(device, action, brightness)``: Home Assistant JSON-schema
-lights and Zigbee2MQTT lights (both take ``{"state": "ON", "brightness": N}``
-on the command topic and echo the same shape on the state topic)."""
+"""``control_light(device, action, brightness, color_temp, color)``: Home
+Assistant lights (schemas default, json, template), Zigbee2MQTT lights and
+groups, Tasmota lights. The wanted state is planned here in the device's units
+and encoded for its protocol by :mod:`..commands`; the device's state report
+confirms it."""
 
 from __future__ import annotations
 
@@ -13,9 +15,10 @@ from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillContext, SkillParams
 
+from ..colour import parse_colour, same_colour
 from ..devices import LIGHT, DeviceSpec
 from ..hub import MqttHub
-from ._common import MqttSkill, pick_device, verified
+from ._common import MqttSkill, pick_device, send_verified
 
 DEFAULT_STEP = 20  # percent, for brighten/dim without a brightness
 _GENERIC = ("light", "the light", "lights", "lamp")
@@ -32,6 +35,12 @@ class LightParams(SkillParams):
     brightness: Optional[int] = Field(
         default=None, ge=0, le=100,
         description="Percent. With on: the level to set. With brighten/dim: the step (default 20).")
+    color_temp: Optional[int] = Field(
+        default=None, ge=1000, le=10000,
+        description="White colour temperature in kelvin (2700 warm, 6500 daylight), for lights that have it.")
+    color: Optional[str] = Field(
+        default=None, max_length=32,
+        description="Colour name (red, blue, warm white, ...) or #rrggbb, for colour lights.")
 
 
 def to_device(percent: int, scale: int) -> int:
@@ -85,6 +94,10 @@ class ControlLight(MqttSkill):
         'flip the light switch|action=toggle',
         'toggle the lamp|action=toggle',
         'light up the room|action=on',
+        'make the light warmer|action=on',
+        'cool daylight white in here please|action=on',
+        'turn the lamp red|action=on',
+        'make the lights blue|action=on',
     )
     sentences = (
         "(turn|switch) on [the] {device}|action=on",
@@ -101,23 +114,69 @@ class ControlLight(MqttSkill):
         "(turn down|lower|decrease) [the] {device}['s] brightness|action=dim",
         "(dim|turn down) [the] {device}|action=dim",
         "toggle [the] {device}|action=toggle",
+        "(turn|make|set) [the] {device} {color}|action=on",
+        "set [the] {device} [colour|color] to {color}|action=on",
+        "set [the] {device} to {color_temp}[ ](K|kelvin)|action=on",
         "(turn|switch) on the (light|lights) [(to|at) {brightness}[ ]%[ brightness]]|action=on",
         "(turn|switch) off the (light|lights)|action=off",
     )
 
     def run(self, params: LightParams, ctx: SkillContext, hub: MqttHub, timeout: float) -> SkillResult:
         spec = pick_device(hub, LIGHT, params.device, hub.settings.default_light, _GENERIC)
-        command, expect = plan_light(spec, params, hub.directory.snapshot(spec.uid)[0])
+        relative = params.action in ("toggle", "brighten", "dim")
+        current = hub.current_state(spec, timeout) if relative else hub.directory.snapshot(spec.uid)[0]
+        want, expect = plan_light(spec, params, current)
         scale = int(spec.capabilities.get("brightness_scale", 255))
-        requested = {"state": expect["state"]}
+        requested: dict[str, Any] = {"state": expect["state"]}
         if "brightness" in expect:
             requested["brightness"] = to_percent(expect["brightness"], scale)
-        return verified(hub, spec, [(spec.command_topic, command)], light_matcher(expect, scale),
-                        requested, lambda v: _view(v, scale), ctx, timeout)
+        if params.color_temp is not None and "color_temp" in expect:
+            requested["color_temp"] = params.color_temp
+        if params.color is not None and "color" in expect:
+            requested["color"] = params.color
+        return send_verified(hub, spec, want, light_matcher(expect, scale), requested,
+                             lambda v: _view(v, scale), ctx, timeout)
 
 
 def plan_light(spec: DeviceSpec, params: LightParams, current: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The JSON command and the state that confirms it."""
+    """The wanted state (device units, see :func:`..commands.encode`) and the
+    state that confirms it."""
+    want, expect = _plan_level(spec, params, current)
+    if want["state"] == "ON":
+        style = _plan_colour(spec, params)
+        want.update(style)
+        expect.update(style)
+    elif params.color_temp is not None or params.color is not None:
+        raise SkillFailure(ResultCode.INVALID, "a colour or colour temperature needs the light on, not off")
+    return want, expect
+
+
+def _plan_colour(spec: DeviceSpec, params: LightParams) -> dict[str, Any]:
+    caps = spec.capabilities
+    out: dict[str, Any] = {}
+    if params.color_temp is not None:
+        if not caps.get("color_temp"):
+            raise SkillFailure(ResultCode.REJECTED, f"{spec.name} has no adjustable white (colour temperature)",
+                               device=spec.name)
+        lo, hi = caps["color_temp"]  # mireds
+        mireds = round(1e6 / params.color_temp)
+        if not lo - 1 <= mireds <= hi + 1:
+            raise SkillFailure(ResultCode.REJECTED,
+                               f"{params.color_temp} K is outside {spec.name}'s range "
+                               f"{round(1e6 / hi)}-{round(1e6 / lo)} K", device=spec.name)
+        out["color_temp"] = params.color_temp if caps.get("_color_temp_kelvin") else mireds
+    if params.color is not None:
+        if not caps.get("color"):
+            raise SkillFailure(ResultCode.REJECTED, f"{spec.name} is not a colour light", device=spec.name)
+        try:
+            r, g, b = parse_colour(params.color)
+        except ValueError as exc:
+            raise SkillFailure(ResultCode.INVALID, str(exc)) from None
+        out["color"] = {"r": r, "g": g, "b": b}
+    return out
+
+
+def _plan_level(spec: DeviceSpec, params: LightParams, current: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     scale = int(spec.capabilities.get("brightness_scale", 255))
     dimmable = bool(spec.capabilities.get("dimmable", True))
     action = params.action
@@ -151,20 +210,32 @@ def light_matcher(expect: dict[str, Any], scale: int) -> Callable[[dict[str, Any
     def matches(values: dict[str, Any]) -> bool:
         if _state(values) != expect["state"]:
             return False
-        if "brightness" in expect:
-            try:
-                return abs(float(values.get("brightness")) - expect["brightness"]) <= tolerance
-            except (TypeError, ValueError):
+        if "brightness" in expect and not _near(values.get("brightness"), expect["brightness"], tolerance):
+            return False
+        if "color_temp" in expect:  # devices snap to their own steps
+            if not _near(values.get("color_temp"), expect["color_temp"], max(3.0, expect["color_temp"] * 0.02)):
                 return False
+        if "color" in expect and not same_colour(values.get("color"), expect["color"]):
+            return False
         return True
 
     return matches
+
+
+def _near(got: Any, want: float, tolerance: float) -> bool:
+    try:
+        return abs(float(got) - want) <= tolerance
+    except (TypeError, ValueError):
+        return False
 
 
 def _view(values: dict[str, Any], scale: int) -> dict[str, Any]:
     out: dict[str, Any] = {"state": _state(values)}
     if values.get("brightness") is not None:
         out["brightness"] = to_percent(values.get("brightness"), scale)
+    for key in ("color_temp", "color"):
+        if values.get(key) is not None:
+            out[key] = values[key]
     return out
 
 
