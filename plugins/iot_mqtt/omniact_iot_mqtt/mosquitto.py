@@ -30,6 +30,49 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def port_in_use(port: int) -> bool:
+    """Whether something listens on 127.0.0.1:port. SO_REUSEADDR, as Mosquitto
+    sets it: a port left in TIME_WAIT by a killed broker (a restart) is free."""
+    with socket.socket() as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return True
+    return False
+
+
+def _accepts(port: int) -> bool:
+    with socket.socket() as s:
+        s.settimeout(0.2)
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+def listener_owned_by(pid: int, port: int) -> Optional[bool]:
+    """Whether process ``pid`` holds the listening socket on ``port`` (Linux:
+    /proc/net/tcp and the process's fds); None where /proc cannot tell."""
+    try:
+        lines = Path("/proc/net/tcp").read_text().splitlines()[1:]
+        fds = list(Path(f"/proc/{pid}/fd").iterdir())
+    except OSError:
+        return None
+    inodes = set()
+    for line in lines:
+        cols = line.split()
+        if len(cols) > 9 and cols[3] == "0A" and int(cols[1].rsplit(":", 1)[1], 16) == port:  # 0A: LISTEN
+            inodes.add(cols[9])
+    if not inodes:
+        return False
+    for fd in fds:
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:[") and target[8:-1] in inodes:
+            return True
+    return False
+
+
 class MosquittoBroker:
     """``with MosquittoBroker() as broker: broker.url``; ``kill()`` and
     ``start()`` again reuse the same port (a broker restart)."""
@@ -54,6 +97,12 @@ class MosquittoBroker:
         return self._dir
 
     def start(self, timeout: float = 5.0) -> "MosquittoBroker":
+        """Start and wait until *this* process listens. A port another process
+        already listens on is an error: connecting to it would reach the other
+        broker and look like success."""
+        if port_in_use(self.port):
+            raise RuntimeError(f"port 127.0.0.1:{self.port} is already in use by another process; "
+                               "not starting a second broker there")
         conf = self._dir / "mosquitto.conf"
         extra = self.extra_config
         if "allow_anonymous" not in extra:
@@ -68,10 +117,9 @@ class MosquittoBroker:
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:
                 raise RuntimeError(f"mosquitto exited with {self.proc.returncode}: {self.log()[-500:]}")
-            with socket.socket() as s:
-                s.settimeout(0.2)
-                if s.connect_ex(("127.0.0.1", self.port)) == 0:
-                    return self
+            owner = listener_owned_by(self.proc.pid, self.port)
+            if owner is True or (owner is None and _accepts(self.port)):
+                return self
             time.sleep(0.02)
         self.stop()
         raise TimeoutError(f"mosquitto did not listen on 127.0.0.1:{self.port} within {timeout:g} s")

@@ -7,7 +7,8 @@ config arrives (a syntax error rejects the config with the reason) and
 rendered in an :class:`ImmutableSandboxedEnvironment`, so a template from the
 network can read its variables but cannot call into Python or change anything.
 Only the handful of Home Assistant's own filters that device templates use
-are added (``to_json``, ``from_json``, ``iif``, ``is_defined``).
+are added (``to_json``, ``from_json``, ``iif``, ``is_defined``, ``multiply``,
+``bitwise_and``, ``bitwise_or``).
 """
 
 from __future__ import annotations
@@ -29,6 +30,11 @@ def _iif(value: Any, if_true: Any = True, if_false: Any = False, if_none: Any = 
     return if_true if value else if_false
 
 
+def _multiply(value: Any, amount: Any) -> Any:
+    """Home Assistant's ``multiply`` filter (Shelly's published templates use it)."""
+    return float(value) * float(amount)
+
+
 @lru_cache(maxsize=1)
 def _env() -> Any:
     try:
@@ -45,7 +51,8 @@ def _env() -> Any:
         return value
 
     env.filters.update(to_json=lambda v: json.dumps(v), from_json=lambda v: json.loads(v), iif=_iif,
-                       is_defined=is_defined)
+                       is_defined=is_defined, multiply=_multiply, bitwise_and=lambda a, b: int(a) & int(b),
+                       bitwise_or=lambda a, b: int(a) | int(b))
     env.globals.update(iif=_iif, float=float, int=int, bool=bool, str=str)
     return env
 

@@ -3,8 +3,11 @@ own on a free loopback port), the simulated home, and a skill context."""
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import sys
 import uuid
+from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import pytest
@@ -13,6 +16,14 @@ from omniact_iot_mqtt.mosquitto import MosquittoBroker, mosquitto_binary
 from omniact_iot_mqtt.simulators import SimulatedHome, default_devices
 from omniact_sdk.actions import SkillResult
 from omniact_sdk.skills import SkillContext
+
+# The fixture firmware (tests/firmware.py) as module "iot_mqtt_firmware": with
+# --import-mode=importlib a test folder is not on sys.path.
+_spec = importlib.util.spec_from_file_location("iot_mqtt_firmware", Path(__file__).with_name("firmware.py"))
+assert _spec is not None and _spec.loader is not None
+firmware = sys.modules.setdefault("iot_mqtt_firmware", importlib.util.module_from_spec(_spec))
+if not hasattr(firmware, "Firmware"):
+    _spec.loader.exec_module(firmware)
 
 NO_MOSQUITTO = "mosquitto is not installed (apt-get install mosquitto); MQTT tests need a real broker"
 
@@ -38,7 +49,8 @@ def topics() -> dict[str, str]:
     """Per-test discovery prefix and Zigbee2MQTT base, so tests sharing one
     broker never see each other's retained announcements."""
     tag = uuid.uuid4().hex[:8]
-    return {"discovery_prefix": f"ha_{tag}", "zigbee2mqtt_base_topic": f"z2m_{tag}"}
+    return {"discovery_prefix": f"ha_{tag}", "zigbee2mqtt_base_topic": f"z2m_{tag}",
+            "tasmota_discovery_prefix": f"tasmota_{tag}/discovery"}
 
 
 def make_settings(url: str, topics: dict[str, str], **extra: Any) -> dict[str, Any]:
