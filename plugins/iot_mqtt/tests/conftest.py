@@ -49,12 +49,13 @@ def topics() -> dict[str, str]:
     """Per-test discovery prefix and Zigbee2MQTT base, so tests sharing one
     broker never see each other's retained announcements."""
     tag = uuid.uuid4().hex[:8]
-    return {"discovery_prefix": f"ha_{tag}", "zigbee2mqtt_base_topic": f"z2m_{tag}",
-            "tasmota_discovery_prefix": f"tasmota_{tag}/discovery"}
+    return {"discovery_prefix": f"ha_{tag}", "zigbee2mqtt_base_topic": f"z2m_{tag}"}
+
 
 
 def make_settings(url: str, topics: dict[str, str], **extra: Any) -> dict[str, Any]:
-    return {"mqtt": {"url": url, "command_timeout": 1.0, **topics, **extra}}
+    return {"mqtt": {"url": url, "command_timeout": 1.0, "tasmota_discovery_prefix": firmware.tasmota_prefix(topics),
+                     **topics, **extra}}
 
 
 @pytest.fixture

@@ -20,10 +20,15 @@ from omniact_iot_mqtt.settings import parse_url
 FIXTURES = Path(__file__).parent / "fixtures"
 
 
+def tasmota_prefix(topics: dict[str, str]) -> str:
+    """The per-test Tasmota discovery prefix that goes with a test's ``topics``."""
+    return topics.get("tasmota_discovery_prefix") or topics["discovery_prefix"].replace("ha_", "tasmota_", 1) + "/discovery"
+
+
 def load_fixture(name: str, topics: dict[str, str]) -> dict[str, Any]:
     text = (FIXTURES / name).read_text()
     text = text.replace('"homeassistant/', f'"{topics["discovery_prefix"]}/')
-    text = text.replace('"tasmota/discovery/', f'"{topics["tasmota_discovery_prefix"]}/')
+    text = text.replace('"tasmota/discovery/', f'"{tasmota_prefix(topics)}/')
     return json.loads(text)
 
 

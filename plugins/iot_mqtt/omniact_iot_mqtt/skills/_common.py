@@ -3,6 +3,7 @@ time budgets and the shape of the result ``data``."""
 
 from __future__ import annotations
 
+import time
 from typing import Any, Callable, ClassVar, Optional
 
 from omniact_sdk.actions import ResultCode, SkillResult
@@ -13,6 +14,9 @@ from ..commands import CommandError, encode
 from ..devices import DeviceSpec, normalize_name
 from ..directory import AmbiguousDevice, DeviceConflict, UnknownDevice
 from ..hub import CommandOutcome, MqttHub
+
+
+SETTLE_WAIT = 1.0  # seconds a call for an unknown name waits for late announcements after a connect
 
 
 class MqttSkill(Skill):
@@ -33,11 +37,11 @@ class MqttSkill(Skill):
             try:
                 return self.run(params, ctx, hub, _budget(s.command_timeout, ctx))
             except UnknownDevice:
-                # Right after connecting, some brokers (amqtt) still trickle retained announcements.
+                # Right after connecting, some brokers (amqtt) still trickle retained announcements,
+                # and devices answer the birth message with theirs: retry as devices arrive.
                 if not hub.settling():
                     raise
-                hub.directory.wait(lambda: False, 0.3)
-                return self.run(params, ctx, hub, _budget(s.command_timeout, ctx))
+                return self._retry_while_settling(params, ctx, hub)
         except SkillFailure as exc:
             return exc.to_result()
         except UnknownDevice as exc:
@@ -52,6 +56,17 @@ class MqttSkill(Skill):
 
     def run(self, params: Any, ctx: SkillContext, hub: MqttHub, timeout: float) -> SkillResult:
         raise NotImplementedError
+
+    def _retry_while_settling(self, params: Any, ctx: SkillContext, hub: MqttHub) -> SkillResult:
+        deadline = time.monotonic() + _budget(SETTLE_WAIT, ctx)
+        while True:
+            known = len(hub.devices())
+            hub.directory.wait(lambda: len(hub.devices()) != known, deadline - time.monotonic())
+            try:
+                return self.run(params, ctx, hub, _budget(hub.settings.command_timeout, ctx))
+            except UnknownDevice:
+                if time.monotonic() >= deadline:
+                    raise
 
 
 def _budget(seconds: float, ctx: SkillContext) -> float:
