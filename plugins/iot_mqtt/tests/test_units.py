@@ -104,3 +104,45 @@ def test_light_plans_in_device_units():
 def test_option_labels():
     assert option_key("55 °C") == option_key("55°C") == option_key("55 degrees") == option_key("55C") == "55"
     assert option_key("Sleep") == "sleep"
+
+
+def test_media_player_extension_schema():
+    """The documented JSON schema of this project's media player extension
+    matches what the simulator announces and the skill sends."""
+    jsonschema = pytest.importorskip("jsonschema")
+    from importlib import resources
+
+    from omniact_iot_mqtt.simulators import SimAudioPlayer
+    from omniact_iot_mqtt.skills.audio_player import AudioParams, plan_audio
+
+    schema = json.loads(resources.files("omniact_iot_mqtt").joinpath(
+        "data/media_player_omniact_json.schema.json").read_text("utf-8"))
+    player = SimAudioPlayer("Audio Player")
+    [(topic, config)] = player.discovery()
+    jsonschema.validate(expand(config), {**schema, "$ref": "#/$defs/config"})
+    jsonschema.validate(player.state, {**schema, "$ref": "#/$defs/state"})
+    spec = from_homeassistant(topic, json.dumps(config).encode(), "homeassistant")
+    command, _ = plan_audio(spec, AudioParams(action="play", audio_type="rain", volume=20))
+    jsonschema.validate(command, {**schema, "$ref": "#/$defs/command"})
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({"action": "rewind"}, {**schema, "$ref": "#/$defs/command"})
+
+
+def test_commands_are_encoded_per_schema():
+    from omniact_iot_mqtt.commands import encode
+
+    payload = json.dumps({"name": "L", "cmd_t": "l/set", "bri_cmd_t": "l/bri", "rgb_cmd_t": "l/rgb",
+                          "on_cmd_type": "first", "bri_cmd_tpl": "{{ value // 2 }}"}).encode()
+    spec = from_homeassistant("homeassistant/light/l/config", payload, "homeassistant")
+    want = {"state": "ON", "brightness": 200, "color": {"r": 1, "g": 2, "b": 3}}
+    assert encode(spec, want) == [("l/set", "ON"), ("l/bri", "100"), ("l/rgb", "1,2,3")]
+    spec.capabilities["on_command_type"] = "brightness"
+    assert encode(spec, {"state": "ON", "brightness": 10}) == [("l/bri", "5")]
+    assert encode(spec, {"state": "OFF"}) == [("l/set", "OFF")]
+    z2m = from_zigbee2mqtt(json.dumps([{"friendly_name": "s", "ieee_address": "0x2", "definition": {"exposes": [
+        {"type": "switch", "endpoint": "l1", "features": [{"name": "state", "property": "state_l1"}]},
+        {"type": "switch", "endpoint": "l2", "features": [{"name": "state", "property": "state_l2"}]}]}}]).encode(), "z")
+    assert [s.name for s in z2m] == ["s l1", "s l2"]
+    assert encode(z2m[1], {"state": "ON"}) == [("z/s/set", {"state_l2": "ON"})]
+    assert z2m[1].read("z/s", b'{"state_l1": "ON", "state_l2": "OFF"}') == {"state": "OFF"}
+    assert z2m[0].get_request == ("z/s/get", '{"state_l1": ""}')
