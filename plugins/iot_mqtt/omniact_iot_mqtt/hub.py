@@ -103,6 +103,7 @@ class MqttHub:
             self.error = f"MQTT not usable: {exc}"
             log.error(self.error)
             return self
+        conn.subscribe(f"{s.discovery_prefix}/status", self._on_birth)
         conn.subscribe(f"{s.discovery_prefix}/+/+/config", self._on_config)
         conn.subscribe(f"{s.discovery_prefix}/+/+/+/config", self._on_config)
         if s.zigbee2mqtt_base_topic:
@@ -167,6 +168,13 @@ class MqttHub:
         if self.rejected.get(topic) != reason:
             log.warning("ignored %s", reason)
         self.rejected[topic] = reason
+
+    def _on_birth(self, topic: str, payload: bytes) -> None:
+        """Home Assistant's birth message (ours or a Home Assistant's on the same
+        broker): devices answer it by announcing again, not always retained, so
+        the next little while counts as settling (unknown names are retried)."""
+        if payload.strip() == b"online":
+            self._synced_at = time.monotonic()
 
     def _on_config(self, topic: str, payload: bytes) -> None:
         if not payload:

@@ -85,10 +85,9 @@ def _spec_for(dev_name: str, uid: str, expose: dict[str, Any], base: str, endpoi
     for colour in ("color_xy", "color_hs"):  # both are set and reported under "color"
         if colour in keys:
             keys["color"] = keys.pop(colour).replace(colour, "color")
-    on, off = str(state.get("value_on", "ON")), str(state.get("value_off", "OFF"))
     topic = f"{base}/{dev_name}"
     rename = tuple((prop, attr) for attr, prop in keys.items())
-    caps: dict[str, Any] = {"_command_keys": keys, "_state_words": {"ON": on, "OFF": off}}
+    caps: dict[str, Any] = {"_command_keys": keys}
     if kind == LIGHT:
         bri = features.get("brightness") or {}
         caps.update(dimmable="brightness" in features, brightness_scale=int(bri.get("value_max", 254)))

@@ -95,6 +95,11 @@ def test_birth_message_brings_devices_that_announce_only_on_it(broker_url, topic
     fw.sync()
     try:
         ctx = make_ctx(settings_for(broker_url, topics))
+        hub = MqttHub.from_context(ctx)
+        assert hub.ready(3) is None
+        deadline = time.monotonic() + 5  # the answer to the birth message comes after the sync
+        while not hub.devices("switch") and time.monotonic() < deadline:
+            time.sleep(0.01)
         r = call(ctx, "control_switch", device="fan plug", action="on")
         assert r.code is ResultCode.OK, r.message
         assert births == ["online"] and plug.state == "ON"

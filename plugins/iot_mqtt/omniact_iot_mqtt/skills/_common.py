@@ -16,7 +16,7 @@ from ..directory import AmbiguousDevice, DeviceConflict, UnknownDevice
 from ..hub import CommandOutcome, MqttHub
 
 
-SETTLE_WAIT = 1.0  # seconds a call for an unknown name waits for late announcements after a connect
+SETTLE_WAIT = 0.5  # seconds a call for an unknown name waits for late announcements after a connect
 
 
 class MqttSkill(Skill):
