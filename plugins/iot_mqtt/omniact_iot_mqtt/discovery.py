@@ -28,8 +28,8 @@ from .zigbee2mqtt import from_zigbee2mqtt
 
 log = logging.getLogger("omniact.iot_mqtt.discovery")
 
-__all__ = ["ABBREVIATIONS", "COMPONENTS", "UnsupportedDevice", "expand", "from_homeassistant", "from_zigbee2mqtt",
-           "parse_discovery_topic", "parse_homeassistant"]
+__all__ = ["COMPONENTS", "UnsupportedDevice", "expand", "from_homeassistant", "from_zigbee2mqtt",
+           "parse_discovery_topic", "parse_homeassistant", "abbreviation_tables"]
 
 COMPONENTS = {"light": LIGHT, "switch": SWITCH, "climate": CLIMATE, "select": SELECT, "media_player": AUDIO}
 DEVICE_COMPONENT = "device"  # device-based discovery
@@ -42,8 +42,6 @@ def abbreviation_tables() -> dict[str, dict[str, str]]:
     data = json.loads(text)
     return {"abbreviations": data["abbreviations"], "device": data["device"], "origin": data["origin"]}
 
-
-ABBREVIATIONS: dict[str, str] = abbreviation_tables()["abbreviations"]
 
 
 class UnsupportedDevice(ValueError):

@@ -186,10 +186,7 @@ class MqttHub:
             self._reject(topic, "; ".join(problems))
         else:
             self.rejected.pop(topic, None)
-        if specs or not problems:  # a config that changed into something unusable keeps nothing
-            self._replace(topic, specs)
-        else:
-            self.directory.remove_source(topic)
+        self._replace(topic, specs)  # a config that changed into something unusable keeps nothing
 
     def _on_tasmota(self, topic: str, payload: bytes) -> None:
         prefix = self.settings.tasmota_discovery_prefix or "tasmota/discovery"
@@ -200,11 +197,10 @@ class MqttHub:
             return
         try:
             specs = from_tasmota(topic, payload)
+            self.rejected.pop(topic, None)
         except ValueError as exc:
             self._reject(topic, str(exc))
-            self.directory.remove_source(topic)
-            return
-        self.rejected.pop(topic, None)
+            specs = []
         self._replace(topic, specs)
 
     def _on_z2m_bridge(self, topic: str, payload: bytes) -> None:
