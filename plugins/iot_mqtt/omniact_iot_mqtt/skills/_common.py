@@ -1,17 +1,22 @@
-"""What the four device skills share: getting the hub, picking the device,
+"""What the device skills share: getting the hub, picking the device,
 time budgets and the shape of the result ``data``."""
 
 from __future__ import annotations
 
+import time
 from typing import Any, Callable, ClassVar, Optional
 
 from omniact_sdk.actions import ResultCode, SkillResult
 from omniact_sdk.errors import ConfigError, SkillFailure
 from omniact_sdk.skills import Skill, SkillContext
 
+from ..commands import CommandError, encode
 from ..devices import DeviceSpec, normalize_name
-from ..directory import AmbiguousDevice, UnknownDevice
+from ..directory import AmbiguousDevice, DeviceConflict, UnknownDevice
 from ..hub import CommandOutcome, MqttHub
+
+
+SETTLE_WAIT = 0.5  # seconds a call for an unknown name waits for late announcements after a connect
 
 
 class MqttSkill(Skill):
@@ -32,20 +37,36 @@ class MqttSkill(Skill):
             try:
                 return self.run(params, ctx, hub, _budget(s.command_timeout, ctx))
             except UnknownDevice:
-                # Right after connecting, some brokers (amqtt) still trickle retained announcements.
+                # Right after connecting, some brokers (amqtt) still trickle retained announcements,
+                # and devices answer the birth message with theirs: retry as devices arrive.
                 if not hub.settling():
                     raise
-                hub.directory.wait(lambda: False, 0.3)
-                return self.run(params, ctx, hub, _budget(s.command_timeout, ctx))
+                return self._retry_while_settling(params, ctx, hub)
         except SkillFailure as exc:
             return exc.to_result()
         except UnknownDevice as exc:
             return SkillResult.failure(ResultCode.NOT_FOUND, str(exc), device=exc.name, known=exc.known)
+        except DeviceConflict as exc:
+            return SkillResult.failure(ResultCode.INVALID, str(exc), device=exc.name, candidates=exc.candidates,
+                                       conflict=exc.sources)
+        except CommandError as exc:
+            return SkillResult.failure(ResultCode.REJECTED, str(exc))
         except AmbiguousDevice as exc:
             return SkillResult.failure(ResultCode.INVALID, str(exc), device=exc.name, candidates=exc.candidates)
 
     def run(self, params: Any, ctx: SkillContext, hub: MqttHub, timeout: float) -> SkillResult:
         raise NotImplementedError
+
+    def _retry_while_settling(self, params: Any, ctx: SkillContext, hub: MqttHub) -> SkillResult:
+        deadline = time.monotonic() + _budget(SETTLE_WAIT, ctx)
+        while True:
+            known = len(hub.devices())
+            hub.directory.wait(lambda: len(hub.devices()) != known, deadline - time.monotonic())
+            try:
+                return self.run(params, ctx, hub, _budget(hub.settings.command_timeout, ctx))
+            except UnknownDevice:
+                if time.monotonic() >= deadline:
+                    raise
 
 
 def _budget(seconds: float, ctx: SkillContext) -> float:
@@ -90,3 +111,17 @@ def verified(
         "elapsed_ms": round(outcome.elapsed_s * 1000, 2),
     }
     return SkillResult(code=outcome.code, message=outcome.message, data=data)
+
+
+def send_verified(
+    hub: MqttHub,
+    spec: DeviceSpec,
+    want: dict[str, Any],
+    matches: Callable[[dict[str, Any]], bool],
+    requested: dict[str, Any],
+    view: Callable[[dict[str, Any]], dict[str, Any]],
+    ctx: SkillContext,
+    timeout: float,
+) -> SkillResult:
+    """:func:`verified` for a wanted state, encoded for the device's protocol."""
+    return verified(hub, spec, encode(spec, want), matches, requested, view, ctx, timeout)
