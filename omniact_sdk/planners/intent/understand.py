@@ -93,9 +93,11 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
             # A template wildcard swallows whatever follows ("play {audio_type}" takes "podcast at 35 and
             # dim the lamp"); the schema-aware parse decides instead when it understands the clause.
             alt = semantic.parse(seg.text, previous=previous, last_objects=last_objects)
-            if alt is not None and not alt.problem and alt.matches[0].skill is seg.skill and \
-                    not set(seg.slots) - set(alt.matches[0].slots) - {"device"}:
-                # The same skill with at least the template's values: take the schema-aware reading.
+            plausible = semantic.plausible_wildcards(seg)
+            if alt is not None and not alt.problem and (not plausible or (
+                    alt.matches[0].skill is seg.skill and not set(seg.slots) - set(alt.matches[0].slots) - {"device"})):
+                # The same skill with at least the template's values, or a template reading that does not
+                # hold ("turn the light {color}" of "turn the light on at 60"): take the schema-aware reading.
                 for m in alt.matches:
                     m.text = seg.text
                 out.append(Understood(seg.text, matches=alt.matches))
@@ -103,10 +105,10 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
                 previous = alt
                 i += 1
                 continue
-            if not semantic.plausible_wildcards(seg) or (alt is not None and alt.skill is seg.skill and
-                                                         alt.problem.startswith(("option:", "ambiguous:"))):
+            if not plausible or (alt is not None and alt.skill is seg.skill and
+                                 alt.problem.startswith(("option:", "ambiguous:"))):
                 joined = atoms_of.get(i, [])
-                if len(joined) > 1 and not semantic.plausible_wildcards(seg):
+                if len(joined) > 1 and not plausible:
                     # "turn off the {audio_type}" swallowed "living room light and put on some rain
                     # sounds": read the clauses it joined on their own instead.
                     parsed = _parse_run(joined, matcher, semantic, previous, last_objects)

@@ -15,7 +15,7 @@ from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillContext, SkillParams
 
-from ..colour import parse_colour, same_colour
+from ..colour import NAMES, parse_colour, same_colour
 from ..devices import LIGHT, DeviceSpec
 from ..hub import MqttHub
 from ._common import MqttSkill, pick_device, send_verified
@@ -40,7 +40,9 @@ class LightParams(SkillParams):
         description="White colour temperature in kelvin (2700 warm, 6500 daylight), for lights that have it.")
     color: Optional[str] = Field(
         default=None, max_length=32,
-        description="Colour name (red, blue, warm white, ...) or #rrggbb, for colour lights.")
+        # The names quoted: a planner takes only one of them (or #rrggbb) as a colour, so "turn the
+        # light *on at 60*" is never read as one.
+        description="Colour name (" + ", ".join(f"'{n}'" for n in NAMES) + ") or #rrggbb, for colour lights.")
 
 
 def to_device(percent: int, scale: int) -> int:
