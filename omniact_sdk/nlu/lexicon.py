@@ -14,7 +14,14 @@ FILLER_PHRASES: tuple[tuple[str, ...], ...] = tuple(tuple(p.split()) for p in (
     "if you do not mind", "if you can", "if you could", "if possible", "when you get a chance",
     "when you have a moment", "when you get a sec", "when you get a second", "when you can", "for me", "for us",
     "real quick", "would you be so kind as to", "be so kind as to", "do me a favour and", "do me a favor and",
-    "i was wondering if you could", "i wonder if you could"))
+    "i was wondering if you could", "i wonder if you could", "before anything else", "first of all",
+    "first things first"))
+
+
+#: People a request is for or about ("grandma's pills", "for grandpa"): not things to act on.
+PEOPLE = frozenset("""grandma grandpa granny gran grandad grandmother grandfather mom mum mother dad father
+son daughter kid kids child children baby wife husband partner brother sister aunt uncle nana papa guest
+guests neighbour neighbor neighbours neighbors friend friends""".split())
 
 
 def drop_filler_phrases(toks: list[str]) -> list[str]:
@@ -84,7 +91,7 @@ ENUM_WORDS: dict[str, tuple[str, ...]] = {
                "scratch", "off", "from"),
     "low": ("low", "lowest", "gentle", "slow", "quiet", "minimum"),
     "medium": ("medium", "mid", "middle", "moderate", "normal"),
-    "high": ("high", "max", "maximum", "strong", "fast", "highest"),
+    "high": ("high", "max", "maximum", "strong", "fast", "highest", "full blast", "full power", "flat out"),
     "set": ("set", "change", "adjust", "make"),
 }
 

@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 
 from ...nlu.entities import EntityLinker, Mention, names_of, tokens
-from ...nlu.lexicon import (DAY_WORDS, DETERMINERS, ENUM_WORDS, FILLERS, SOURCE_PREPS, TARGET_PREPS,
+from ...nlu.lexicon import (DAY_WORDS, DETERMINERS, ENUM_WORDS, FILLERS, PEOPLE, SOURCE_PREPS, TARGET_PREPS,
                             drop_filler_phrases)
 from ...nlu.quantities import Quantity, find_quantities
 from .fields import FieldSpec, excluded_names, resolve_vocabulary, skill_fields
@@ -347,6 +347,11 @@ class _Fill:
     exemplar_sim: float = 0.0
 
 
+#: A reason or purpose clause at the end ("... so the baby can sleep", "... because I can't see"):
+#: why, not what.
+_REASON_CLAUSE = re.compile(r"\s+(?:so(?: that)?|because|since|cause|'cause|cos)\s+(?:i|we|you|he|she|they|it|"
+                            r"the \w+|my \w+|our \w+)(?:'m|'re|'s)?\s+(?:can|could|will|would|won't|can't|don't|"
+                            r"doesn't|am|is|are|need|needs|want|wants|have|has|get|gets|keep|keeps)\b.*$", re.I)
 #: Added to a skill's score when the request says a word of the skill's own name.
 NAME_BONUS = 0.1
 _PLACE_PREPS = frozenset("in on at into onto from under behind near beside by inside outside over".split())
@@ -416,8 +421,9 @@ class SemanticParser:
     # -- one clause ------------------------------------------------------------
     def parse(self, text: str, *, previous: Optional[ClauseParse] = None,
               last_objects: Sequence[str] = ()) -> Optional[ClauseParse]:
-        toks = self._of_phrases(self.linker.numbered(self._spell(
-            [t for t in drop_filler_phrases(tokens(text)) if t not in FILLERS])))
+        text = _REASON_CLAUSE.sub("", text)
+        toks = self._of_phrases(self.linker.numbered(self._comparatives(self._spell(
+            [t for t in drop_filler_phrases(tokens(text)) if t not in FILLERS]))))
         if not any(t.isalnum() for t in toks):
             return None
         if previous is not None and "one" in toks:  # "and the entrance one?" -> "and the entrance light?"
@@ -428,7 +434,7 @@ class SemanticParser:
         quantities = find_quantities(toks)
         # An elliptic clause ("and the entrance light too", "then the cup onto the tray")
         # has names and no words of any skill: it repeats the previous skill.
-        if previous is not None and mentions and self._elliptic(toks, mentions):
+        if previous is not None and (mentions or quantities) and self._elliptic(toks, mentions, quantities):
             again = self._fill(Candidate(previous.skill, previous.score, Exemplar(previous.skill.name, "", {})),
                                toks, mentions, quantities, last_objects, inherit=previous)
             if not again.problem:
@@ -464,6 +470,24 @@ class SemanticParser:
             if first_problem is None:
                 first_problem = attempt
         return reading or first_problem
+
+    def _comparatives(self, toks: list[str]) -> list[str]:
+        """ "more bright" -> "brighter", "more cold" -> "colder", when the parser knows that word."""
+        vocab = self._vocabulary()
+        out: list[str] = []
+        i = 0
+        while i < len(toks):
+            if toks[i] == "more" and i + 1 < len(toks):
+                w = toks[i + 1]
+                forms = (w + "er", w + "r", w[:-1] + "ier" if w.endswith("y") else "", w + w[-1] + "er")
+                known = next((f for f in forms if f and f in vocab), "")
+                if known:
+                    out.append(known)
+                    i += 2
+                    continue
+            out.append(toks[i])
+            i += 1
+        return out
 
     def _of_phrases(self, toks: list[str]) -> list[str]:
         """ "lamp of reading desk" -> "reading desk lamp", when only the turned
@@ -562,8 +586,10 @@ class SemanticParser:
         names = " ".join(" ".join(toks[m.start:m.end]) for m in mentions)
         return " ".join(ptoks[:last.start] + [names] + ptoks[last.end:])
 
-    def _elliptic(self, toks: Sequence[str], mentions: Sequence[Mention]) -> bool:
-        inside = {i for m in mentions for i in range(m.start, m.end)}
+    def _elliptic(self, toks: Sequence[str], mentions: Sequence[Mention],
+                  quantities: Sequence[Quantity] = ()) -> bool:
+        """Names and numbers only ("and the entrance light too", "..., 19 degrees")."""
+        inside = {i for m in list(mentions) + list(quantities) for i in range(m.start, m.end)}
         rest = [t for i, t in enumerate(toks) if i not in inside]
         return all(t in STOPWORDS or t in DETERMINERS or t in ELLIPSIS_WORDS or t in TARGET_PREPS
                    or t in SOURCE_PREPS or _is_number_word(t) for t in rest)
@@ -607,6 +633,7 @@ class SemanticParser:
         info = _reads_only(skill)
         leftover = [i for i, t in enumerate(toks) if i not in f.used and (i in in_quantity or i in f.unclaimed or (
             t not in STOPWORDS and t not in cue and _stem(t) not in stems and t not in ELLIPSIS_WORDS
+            and t not in PEOPLE and _stem(t) not in PEOPLE
             and not _is_number_word(t) and not (info and t in INFO_VERBS)
             and not (t in MOMENT_WORDS and not self._takes_times(skill))))]
         leftover = self._forgivable(leftover, toks, mentions, quantities, cue, cand.score)

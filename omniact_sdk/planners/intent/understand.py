@@ -43,9 +43,13 @@ def is_statement(text: str) -> bool:
     return bool(_STATEMENT.match(t) or _STATEMENT.match(_INTERJECTION.sub("", t)))
 
 
+_FIRST_OF_ALL = re.compile(r"^\s*(?:before anything else|first of all|first things first|first off)\s*,?\s*", re.I)
+
+
 def reorder(request: str) -> str:
     """Clauses in the order to do them: "before you X, Y" -> "Y, then X"."""
     request = re.sub(r"(?<=\w):\s+", ", ", request)  # "off to bed: light off, sleep mode" lists clauses
+    request = _FIRST_OF_ALL.sub("", request)  # "before anything else X, then Y" is in order already
     pieces = re.split(r"(?<=[.!?])\s+", request.strip())
     out = []
     for piece in pieces:
@@ -159,6 +163,11 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
     for u in out:
         if u.question and acted and is_statement(u.text):
             u.question, u.context_only = "", True
+    # "make the AC colder, 19 degrees": a clause of numbers only says more of the call before it.
+    for a, b in zip(out, out[1:]):
+        if len(a.matches) == 1 and len(b.matches) == 1 and a.matches[0].skill is b.matches[0].skill and \
+                _numbers_only(b.text) and all(b.matches[0].slots.get(k) == v for k, v in a.matches[0].slots.items()):
+            a.matches, a.context_only = [], True
     # "It's way too quiet in here. Some music maybe?": the remark gives the reason, the
     # request says what to do; the remark's own reading of the same skill is dropped.
     asked_for = {m.skill.name for u in out if u.matches and not is_statement(u.text) for m in u.matches
@@ -179,6 +188,14 @@ def _last_reading(done: Sequence[Understood], previous: Optional[ClauseParse],
             return (ClauseParse(skill=skill, score=1.0, matches=u.matches),  # type: ignore[arg-type]
                     _objects_of(u.matches) or last_objects)
     return previous, last_objects
+
+
+def _numbers_only(text: str) -> bool:
+    from ...nlu.quantities import find_quantities
+
+    toks = tokens(text)
+    inside = {i for q in find_quantities(toks) for i in range(q.start, q.end)}
+    return bool(inside) and all(i in inside or not _has_content(t) for i, t in enumerate(toks))
 
 
 def _has_content(text: str) -> bool:
