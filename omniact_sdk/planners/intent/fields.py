@@ -43,6 +43,8 @@ class FieldSpec:
     vocabulary: tuple[str, ...] = ()
     description: str = ""
     has_default: bool = False
+    #: The parameter means something only with these values of another (``{"action": ("play",)}``).
+    only_with: dict[str, tuple[Any, ...]] = field(default_factory=dict)
 
 
 @dataclass
@@ -140,5 +142,6 @@ def skill_fields(skill: "Skill") -> dict[str, FieldSpec]:
             vocabulary=vocabulary_for(name, prop) if kind == "text" else (),
             description=str(prop.get("description", "")),
             has_default=bool(info is not None and not info.is_required()),
+            only_with={k: tuple(v) for k, v in (raw.get("only_with") or prop.get("only_with") or {}).items()},
         )
     return out

@@ -175,6 +175,7 @@ class IntentPlanner:
                 for b in instances:
                     self._drive_first(plan, b, registry, semantic)
                     plan.items.append(_record(b))
+        _drop_repeats(plan)
         if not plan.items and not plan.questions and not plan.report_requested:
             plan.questions.append(Question(request, f"I did not understand \"{request}\". What should I do?"))
         return plan
@@ -429,3 +430,13 @@ def _observer(registry: "SkillRegistry") -> Optional["Skill"]:
     senses = [s for s in registry if ActionType(s.action_type) is ActionType.SENSE]
     with_target = [s for s in senses if "target" in getattr(s.Params, "model_fields", {})]
     return (with_target or senses or [None])[0]
+
+
+def _drop_repeats(plan: Plan) -> None:
+    """The same call said twice in one request runs once, where it was said last
+    ("Movie night! ... set the house to movie mode, ...": the headline and the step)."""
+    def key(item: ItemRecord) -> str:
+        return item.call.action + repr(sorted((k, str(v)) for k, v in item.call.parameters.items()))
+
+    last = {key(item): n for n, item in enumerate(plan.items)}
+    plan.items = [item for n, item in enumerate(plan.items) if last[key(item)] == n]

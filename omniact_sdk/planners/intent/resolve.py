@@ -84,6 +84,10 @@ def bind(match: ClauseMatch, registry: "SkillRegistry", specs: Mapping[str, Fiel
             return Question(match.clause if hasattr(match, "clause") else match.text,
                             f"In \"{match.text}\", {exc}. What should it be?")
     for name, spec in specs.items():
+        # "resume the podcast" resumes: the audio type belongs to "play" only.
+        if name in params and any(params.get(other) not in allowed for other, allowed in spec.only_with.items()):
+            del params[name]
+    for name, spec in specs.items():
         if name in params or (spec.has_default and not spec.required):
             continue  # the skill's own default stands (pick_and_place finds where the object is)
         for key in (f"{skill.name}.{name}", name):

@@ -163,6 +163,7 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
     for u in out:
         if u.question and acted and is_statement(u.text):
             u.question, u.context_only = "", True
+    _refer_back(out)
     # "make the AC colder, 19 degrees": a clause of numbers only says more of the call before it.
     for a, b in zip(out, out[1:]):
         if len(a.matches) == 1 and len(b.matches) == 1 and a.matches[0].skill is b.matches[0].skill and \
@@ -188,6 +189,34 @@ def _last_reading(done: Sequence[Understood], previous: Optional[ClauseParse],
             return (ClauseParse(skill=skill, score=1.0, matches=u.matches),  # type: ignore[arg-type]
                     _objects_of(u.matches) or last_objects)
     return previous, last_objects
+
+
+_TEXT_PRONOUNS = frozenset({"it", "that", "this", "them", "those", "these"})
+
+
+def _refer_back(out: Sequence[Understood]) -> None:
+    """A free-text value that is only a pronoun ("find *it* on the map", "remember *that*")
+    is what the clause before was about: its free text, else the object it named."""
+    from .semantic import OPEN_TEXT
+
+    earlier, said_by = "", ""
+    for u in out:
+        for m in list(u.matches):
+            skill = m.skill.name if m.skill is not None else ""
+            for slot in m.wildcards:
+                value = str(m.slots.get(slot, "")).strip()
+                if value in _TEXT_PRONOUNS and slot in OPEN_TEXT:
+                    if not earlier:
+                        u.matches, u.question = [], f"In \"{u.text}\", what does \"{value}\" refer to?"
+                    elif said_by == skill:  # "..., remember that.": the call before already does it
+                        u.matches, u.context_only = [], True
+                    else:
+                        m.slots[slot] = earlier
+                elif slot in OPEN_TEXT and value:
+                    earlier, said_by = value, skill
+            objects = _objects_of([m])
+            if objects and not any(s in OPEN_TEXT for s in m.wildcards):
+                earlier, said_by = objects[0], skill
 
 
 def _numbers_only(text: str) -> bool:

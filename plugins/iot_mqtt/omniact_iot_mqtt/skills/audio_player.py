@@ -27,9 +27,13 @@ _SOUND = "(music|audio|sound|sounds)"
 class AudioParams(SkillParams):
     action: Literal["play", "pause", "resume", "stop", "set_volume"] = Field(
         default="play", description="play (an audio type and/or track), pause, resume, stop, or set_volume.")
+    # Said with resume, pause or stop ("resume the podcast") they name what is playing, not a change:
+    # planners leave them out of those calls.
     audio_type: Optional[str] = Field(default=None, max_length=64,
-                                      description="Kind of audio, e.g. 'white noise', 'rain', 'music', 'nature', 'podcast'.")
-    track: Optional[str] = Field(default=None, max_length=128, description="A specific track to play.")
+                                      description="Kind of audio, e.g. 'white noise', 'rain', 'music', 'nature', 'podcast'.",
+                                      json_schema_extra={"only_with": {"action": ["play"]}})
+    track: Optional[str] = Field(default=None, max_length=128, description="A specific track to play.",
+                                 json_schema_extra={"only_with": {"action": ["play"]}})
     volume: Optional[int] = Field(default=None, ge=0, le=100, description="Volume in percent.")
 
 
