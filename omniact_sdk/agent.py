@@ -106,12 +106,14 @@ class Agent:
             return None
         key = (sentences, id(registry))
         if self._rules_key != key:
+            from .planners.rule_reading import similarity
             from .planners.rules import ConstraintGuard, compile_rules
 
             parser = self._rule_parser(registry, world)
             self._rules_key = key
             reader = getattr(self.memory, "reader", None)  # memory's own reader of durable statements
-            self._rules = (ConstraintGuard(compile_rules(sentences, parser, reader=reader), clock=self.clock)
+            self._rules = (ConstraintGuard(compile_rules(sentences, parser, reader=reader), clock=self.clock,
+                                           similar=similarity(parser))
                            if parser is not None else None)
         return self._rules
 
@@ -188,7 +190,8 @@ class Agent:
                 context = PlanningContext(request=request, registry=registry, memory_context=memory_text,
                                           observation=self._observation(), history=history, world=world,
                                           step_number=number,
-                                          extra={"standing": guard.standing} if guard is not None else {})
+                                          extra={"standing": guard.standing, "routine": guard.routine}
+                                          if guard is not None else {})
                 step: PlannerStep = self.planner.next_step(context)
                 self._record(PlannerStepEvent.from_step(step))
                 result.steps = number

@@ -121,6 +121,21 @@ def _reader_for(parser: "SemanticParser") -> Any:
 _READERS: dict[int, tuple[Any, Any]] = {}
 
 
+def similarity(parser: "SemanticParser") -> Any:
+    """Cosine similarity of two texts under the parser's encoder (cached per text)."""
+    encoder = parser.encoder
+    cache: dict[str, Any] = {}
+
+    def vec(text: str) -> Any:
+        if text not in cache:
+            if len(cache) > 512:  # requests are many over a service's life; triggers few
+                cache.clear()
+            cache[text] = encoder.encode([text])[0]
+        return cache[text]
+
+    return lambda a, b: float(vec(a) @ vec(b))
+
+
 def _reading(sentence: str, reader: Any) -> str:
     """``rule``, ``revocation`` or ``none`` for one sentence."""
     from ..memory.durable import _EXPLICIT_REVOCATION
@@ -348,6 +363,12 @@ def _apply(sentence: str, rules: list[Rule], parser: "SemanticParser", reader: A
 
     from ..memory.meaning import has_change_word
 
+    from .routines import read_routine, same_routine
+
+    routine = read_routine(sentence, parser)
+    if routine is not None:  # "'movie night' means ...": the newest routine for the same words stands
+        similar = similarity(parser)
+        return [r for r in rules if not (r.kind == "routine" and same_routine(r, routine, similar))] + [routine]
     reading = _reading(sentence, reader)
     window = find_window(sentence.strip())
     if reading == "none" and not (rules and has_change_word(sentence)):

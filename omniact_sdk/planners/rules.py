@@ -23,7 +23,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from datetime import datetime
-from typing import TYPE_CHECKING, Any, Iterable, Mapping, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping, Optional, Sequence
 
 if TYPE_CHECKING:
     from ..actions import SkillCall
@@ -36,7 +36,7 @@ _STOPPING = frozenset({"off", "stop", "pause"})  # defaults are for calls that s
 
 @dataclass(frozen=True)
 class Rule:
-    """``kind`` is ``default`` or ``forbid``; ``when`` the parameters a call must have
+    """``kind`` is ``default``, ``forbid`` or ``routine``; ``when`` the parameters a call must have
     for the rule to apply; ``values`` what a default fills; ``text`` the user's words."""
 
     kind: str
@@ -51,6 +51,10 @@ class Rule:
     #: A ban on a modifier ("don't put the fan on high"): the guard drops these parameters
     #: from a matching call and runs the rest ("cool to 23" still cools), instead of refusing it.
     drops: tuple[str, ...] = ()
+    #: A ``routine``: the user's phrase ("movie night") and the calls it stands for, as
+    #: (skill, sorted parameter items) pairs (:mod:`omniact_sdk.planners.routines`).
+    trigger: str = ""
+    calls: tuple[tuple[str, tuple[tuple[str, Any], ...]], ...] = ()
 
     def matches(self, call: "SkillCall") -> bool:
         if call.action != self.skill:
@@ -118,9 +122,23 @@ class Verdict:
 class ConstraintGuard:
     """Fills defaults into, and refuses prohibited, calls of any planner."""
 
-    def __init__(self, rules: Sequence[Rule], *, clock: Any = None) -> None:
+    def __init__(self, rules: Sequence[Rule], *, clock: Any = None,
+                 similar: Optional[Callable[[str, str], float]] = None) -> None:
         self.rules = list(rules)
         self.clock = clock or datetime.now
+        self.similar = similar  # meaning similarity of two texts, for routines; None: routines unused
+
+    def routine(self, request: str, *, sure: bool = False) -> list[tuple[str, dict[str, Any]]]:
+        """The calls of the routine ``request`` means (its trigger phrase), or []; ``sure``
+        asks for a closer match (to override a reading the planner made)."""
+        from .routines import MATCH_SCORE, SURE_SCORE, match_routine
+
+        now = self.clock()
+        routines = [r for r in self.rules if r.kind == "routine" and r.active(now)]
+        if not routines or self.similar is None:
+            return []
+        rule = match_routine(request, routines, self.similar, at_least=SURE_SCORE if sure else MATCH_SCORE)
+        return [(skill, dict(params)) for skill, params in rule.calls] if rule is not None else []
 
     def standing(self, skill: str, params: Mapping[str, Any]) -> dict[str, Any]:
         """What the active defaults give a call of ``skill`` with these parameters so far

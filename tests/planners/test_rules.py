@@ -219,3 +219,53 @@ def test_actually_make_that_a_new_amount(parser: Any) -> None:
     (rule,) = compile_rules(["Desk light at 30 percent when I'm working, please.",
                              "Actually, make that 60 - thirty is far too dim for marking essays."], parser)
     assert rule.kind == "default" and rule.values == {"brightness": 60}
+
+
+def _routine_guard(parser: Any, sentences: list[str]) -> ConstraintGuard:
+    from omniact_sdk.planners.rule_reading import similarity
+
+    return ConstraintGuard(compile_rules(sentences, parser), similar=similarity(parser))
+
+
+def _plan(parser: Any, request: str, guard: ConstraintGuard) -> list[tuple[str, dict[str, Any]]]:
+    from omniact_sdk.planners.base import PlanningContext
+    from omniact_sdk.planners.intent import IntentPlanner
+
+    from .test_understanding import WORLD
+
+    planner = IntentPlanner(world=WORLD)
+    planner.next_step(PlanningContext(request=request, registry=parser.registry, world=WORLD,
+                                      extra={"standing": guard.standing, "routine": guard.routine}))
+    assert planner.plan is not None
+    return [(c.action, dict(c.parameters)) for c in planner.plan.calls]
+
+
+def test_words_of_the_users_own_stand_for_the_calls_they_said(parser: Any) -> None:
+    guard = _routine_guard(parser, ["Heads up: 'movie night' here means the house goes into movie mode and the "
+                                    "living room light drops to 15%."])
+    (rule,) = guard.rules
+    assert rule.kind == "routine" and rule.trigger == "movie night"
+    calls = _plan(parser, "Right, it's movie night - sort the flat out.", guard)
+    assert ("control_light", {"device": "living room light", "action": "on", "brightness": 15}) in calls
+    assert any(a == "set_home_mode" and p.get("option_text") == "movie" for a, p in calls)
+
+
+def test_a_summons_goes_where_the_user_said_they_would_be(parser: Any) -> None:
+    guard = _routine_guard(parser, ["When I call you, I'll be in the kitchen - that's where I work."])
+    ((action, params),) = _plan(parser, "Robot, come here.", guard)
+    assert (action, params["target_location"]) == ("navigate_to", "kitchen")
+    # A request the planner understands on its own is not a routine.
+    assert _plan(parser, "Go to the living room.", guard)[0][1]["target_location"] == "living room"
+
+
+def test_a_newer_meaning_for_the_same_words_replaces_the_older(parser: Any) -> None:
+    guard = _routine_guard(parser, ["If I ever ask for something to fall asleep to, I mean white noise.",
+                                    "Actually, if I ask for something to fall asleep to, I mean rain sounds."])
+    (rule,) = guard.rules
+    assert _plan(parser, "Play me something to fall asleep to.", guard) == [
+        ("play_audio", {"action": "play", "audio_type": "rain"})]
+
+
+def test_a_when_clause_that_is_itself_a_request_stays_a_default(parser: Any) -> None:
+    (rule,) = compile_rules(["When I ask you to cool the house, twenty-four degrees, please."], parser)
+    assert rule.kind == "default" and rule.values.get("temperature") == 24

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 from ...actions import ActionType, PlannerStep, ResultCode, SkillCall, StepAnalysis, StepFeedback
 from ..world import names_of
 from .clauses import join_atoms, split_atoms
-from .matcher import REPORT_SENTENCES, IntentMatcher, Unmatched
+from .matcher import REPORT_SENTENCES, ClauseMatch, IntentMatcher, Unmatched
 from .report import ItemRecord, compose_report, describe_item, is_informational, is_physical
 from .resolve import BoundIntent, Question, bind
 from .semantic import SemanticParser
@@ -180,6 +180,33 @@ class IntentPlanner:
             plan.questions.append(Question(request, f"I did not understand \"{request}\". What should I do?"))
         return plan
 
+    def _routine_instead(self, context: "PlanningContext") -> None:
+        """A request the parse would ask about, read only as a look-up, or read as part of
+        what a routine does, may be a phrase the user gave a meaning ("movie night"): then
+        the routine's calls are the plan."""
+        plan = self._plan
+        routine = context.extra.get("routine")
+        if plan is None or not callable(routine):
+            return
+        acting = [i for i in plan.items if not is_informational(i.skill)]
+        calls = routine(context.request, sure=not plan.questions)
+        if not calls or (not plan.questions and not {i.skill.name for i in acting} <= {n for n, _ in calls}):
+            return  # a request read as acting keeps its reading, unless the routine does that and more
+        matcher = self.matcher(context.registry, self._world)
+        new = Plan(request=plan.request, report_requested=plan.report_requested)
+        for name, params in calls:
+            skill = context.registry.get(name)
+            if skill is None:
+                return
+            match = ClauseMatch(text=context.request, skill=skill, slots=dict(params), slot_text={},
+                                wildcards=(), template="routine")
+            bound = bind(match, context.registry, matcher.fields[name], self.defaults)
+            if isinstance(bound, Question):
+                return  # a routine that no longer fits the skills: keep the question
+            new.items.append(_record(bound))
+        log.info("intent planner: %r read as a routine of %d call(s)", context.request, len(new.items))
+        self._plan = new
+
     def _drive_first(self, plan: Plan, bound: BoundIntent, registry: "SkillRegistry",
                      semantic: Optional[SemanticParser]) -> None:
         """A look at something in the home needs the base there first."""
@@ -240,6 +267,7 @@ class IntentPlanner:
             finally:
                 if semantic is not None:
                     semantic.standing = None
+            self._routine_instead(context)
         plan = self._plan
         if plan.questions:
             reply = str(context.extra.get("user_reply") or "").strip()

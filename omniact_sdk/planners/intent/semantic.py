@@ -381,6 +381,7 @@ class SemanticParser:
         self.located = _pairs(self.world.get("located", []))
         #: Values standing instructions give a call (skill, slots so far) -> {slot: value}; set per request.
         self.standing: Optional[Any] = None
+        self._possessors: frozenset[str] = frozenset()  # of the clause being parsed
         self._vocab_words: Optional[set[str]] = None
         self._by_length: dict[int, list[str]] = {}
         self.options = {k: [o.strip() for o in v.split(";") if o.strip()]
@@ -422,6 +423,8 @@ class SemanticParser:
     def parse(self, text: str, *, previous: Optional[ClauseParse] = None,
               last_objects: Sequence[str] = ()) -> Optional[ClauseParse]:
         text = _REASON_CLAUSE.sub("", text)
+        # Whose a thing is ("grandma's pills") is no thing to act on; a person as the subject is.
+        self._possessors = frozenset(re.findall(r"(\w+)['’]s\b", text.lower()))
         toks = self._of_phrases(self.linker.numbered(self._comparatives(self._spell(
             [t for t in drop_filler_phrases(tokens(text)) if t not in FILLERS]))))
         if not any(t.isalnum() for t in toks):
@@ -470,6 +473,14 @@ class SemanticParser:
             if first_problem is None:
                 first_problem = attempt
         return reading or first_problem
+
+    def _beside_the_point(self, toks: list[str], i: int) -> bool:
+        """A person the request is for or about ("put *grandma's* pills", "for *grandpa*"),
+        not one it is said of ("the *baby* sleeps next to ...", a remark)."""
+        t = toks[i]
+        if t not in PEOPLE and _stem(t) not in PEOPLE:
+            return False
+        return t in self._possessors or (i > 0 and toks[i - 1] not in DETERMINERS)
 
     def _comparatives(self, toks: list[str]) -> list[str]:
         """ "more bright" -> "brighter", "more cold" -> "colder", when the parser knows that word."""
@@ -633,7 +644,7 @@ class SemanticParser:
         info = _reads_only(skill)
         leftover = [i for i, t in enumerate(toks) if i not in f.used and (i in in_quantity or i in f.unclaimed or (
             t not in STOPWORDS and t not in cue and _stem(t) not in stems and t not in ELLIPSIS_WORDS
-            and t not in PEOPLE and _stem(t) not in PEOPLE
+            and not self._beside_the_point(toks, i)
             and not _is_number_word(t) and not (info and t in INFO_VERBS)
             and not (t in MOMENT_WORDS and not self._takes_times(skill))))]
         leftover = self._forgivable(leftover, toks, mentions, quantities, cue, cand.score)
