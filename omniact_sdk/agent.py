@@ -192,6 +192,12 @@ class Agent:
                 step: PlannerStep = self.planner.next_step(context)
                 self._record(PlannerStepEvent.from_step(step))
                 result.steps = number
+                if _estopped(self.executor):  # stopped while the planner thought: run nothing of it
+                    result.outcome = "estop"
+                    if trace is not None:
+                        trace.step(step_number=number, t_start=t0, memory_tokens=memory_tokens,
+                                   planner_step=step, feedback=None)
+                    break
                 if step.needs_human_input:
                     result.outcome, result.question = "needs_human", step.user_question
                     self.on_event(AgentEvent("question", number, step.user_question or ""))

@@ -62,6 +62,7 @@ def _deliver(ctx: SkillContext, channel: str, item: Any, data: dict[str, Any]) -
     if sink is None:
         ctx.logger.info("%s: %s", channel, item)
         return SkillResult(code=ResultCode.OK, message="logged (no output channel configured)", data=data)
+    ctx.check_may_act(f"{channel} delivery")
     try:
         sink(item)
     except Exception as exc:  # an output device failing is a result, not a crash

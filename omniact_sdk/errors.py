@@ -60,6 +60,12 @@ class SkillCancelled(OmniActError):
     """Raised inside a skill by CancelToken.raise_if_cancelled()."""
 
 
+class CallAlreadyReported(SkillCancelled):
+    """An action attempted for a call whose result was already reported (it
+    timed out, or was cancelled by an emergency stop): refused, so that a call
+    reported with a code never acts afterwards."""
+
+
 class ConfigError(OmniActError, ValueError):
     """A deployment file is wrong; the message names the offending key."""
 

@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from .physical.strategies import SkillStrategy
     from .skills import SkillRegistry
 
-__all__ = ["ENTRY_POINT_GROUP", "PluginHost", "PluginRecord", "hookimpl", "make_plugin_host"]
+__all__ = ["ENTRY_POINT_GROUP", "PluginHost", "PluginRecord", "SkillConflict", "hookimpl", "make_plugin_host"]
 
 ENTRY_POINT_GROUP = "omniact"
 ENV_BLOCK = "OMNIACT_BLOCK_PLUGINS"
@@ -61,12 +61,31 @@ class PluginRecord:
     distribution: str = ""
     version: str = ""
     entry_point: str = ""
-    status: str = "pending"  # loaded | builtin | registered | blocked | failed
+    status: str = "pending"  # loaded | builtin | registered | blocked | failed | conflict
     error: Optional[str] = None
     provides: dict[str, list[str]] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+
+@dataclass(frozen=True)
+class SkillConflict:
+    """A skill name or alias claimed by more than one plugin. ``kept`` is the
+    built-in that keeps it, or None: then no claimant offers it."""
+
+    label: str
+    owners: tuple[str, ...]
+    kept: Optional[str] = None
+
+    def __str__(self) -> str:
+        owners = " and ".join(self.owners)
+        if self.kept is not None:
+            others = ", ".join(o for o in self.owners if o != self.kept)
+            return (f"skill {self.label!r} belongs to the built-in {self.kept}; the one from {others} is not offered "
+                    "(a plugin cannot replace a core skill)")
+        return (f"skill {self.label!r} is claimed by {owners}: neither is offered; block the one you do not want "
+                f"([plugins] block in the deployment, or {ENV_BLOCK})")
 
 
 class PluginHost:
@@ -93,6 +112,8 @@ class PluginHost:
         self.pm.add_hookspecs(hookspecs)
         self._records: dict[str, PluginRecord] = {}
         self._loaded = False
+        self.conflicts: list[SkillConflict] = []  # filled by skills()
+        self._warned: set[SkillConflict] = set()
         if builtins:
             for i, modname in enumerate(_BUILTINS):
                 module = __import__(modname, fromlist=["_"])
@@ -175,6 +196,7 @@ class PluginHost:
 
     def records(self) -> list[PluginRecord]:
         self.load_entry_points()
+        self.skills()  # settles skill conflicts into the records (raises in strict mode)
         self._collect_provides()
         return sorted(self._records.values(), key=lambda r: (r.status != "builtin", r.name))
 
@@ -217,17 +239,71 @@ class PluginHost:
         return out
 
     def skills(self) -> "SkillRegistry":
-        """A fresh registry holding every skill of every active plugin."""
-        from .skills import SkillRegistry
+        """A fresh registry holding every skill of every active plugin.
+
+        Skill names and aliases are first-come only when nothing else claims
+        them: a built-in keeps its names (a plugin claiming one has that skill
+        withheld), and a name two plugins claim is offered by neither. Each
+        clash is a :class:`SkillConflict` in :attr:`conflicts`, shown in the
+        claimants' records (status ``conflict``), and in strict mode a
+        :class:`PluginError`."""
+        from .skills import SkillRegistry, checked_skill
 
         while True:
-            registry = SkillRegistry()
+            claims: list[tuple[str, Any]] = []
             failed_before = self._failed_count()
-            self._call_register_hook("omniact_register_skills",
-                                     lambda owner, item: registry.register(item, owner=owner))
-            if self._failed_count() == failed_before:
-                return registry
-            # A plugin failed half-way: rebuild without it so nothing of it remains.
+
+            def claim(owner: str, item: Any) -> None:
+                obj = checked_skill(item)
+                if any(o == owner and s.name == obj.name for o, s in claims):
+                    raise DuplicateNameError(f"skill {obj.name!r} is registered twice by {owner}")
+                claims.append((owner, obj))
+
+            self._call_register_hook("omniact_register_skills", claim)
+            if self._failed_count() != failed_before:
+                continue  # a plugin failed half-way: collect again without it
+            registry = SkillRegistry()
+            for owner, obj in self._settle(claims):
+                registry.register(obj, owner=owner)
+            return registry
+
+    def _settle(self, claims: list[tuple[str, Any]]) -> list[tuple[str, Any]]:
+        """The claims that may be registered; clashes become conflicts (see :meth:`skills`)."""
+        builtin = {n for n, r in self._records.items() if r.status == "builtin"}
+        holders: dict[str, list[str]] = {}
+        for owner, obj in claims:
+            for label in dict.fromkeys((obj.name, *obj.aliases)):
+                holders.setdefault(label, [])
+                if owner not in holders[label]:
+                    holders[label].append(owner)
+        self.conflicts = []
+        kept: list[tuple[str, Any]] = []
+        for owner, obj in claims:
+            contested = [lb for lb in dict.fromkeys((obj.name, *obj.aliases)) if len(holders[lb]) > 1]
+            core_keeps = owner in builtin and all(len([o for o in holders[lb] if o in builtin]) == 1
+                                                 for lb in contested)
+            if not contested or core_keeps:
+                kept.append((owner, obj))
+                continue
+            for label in contested:
+                owners = holders[label]
+                core = [o for o in owners if o in builtin]
+                conflict = SkillConflict(label, tuple(owners), core[0] if len(core) == 1 else None)
+                if conflict not in self.conflicts:
+                    self.conflicts.append(conflict)
+        for conflict in self.conflicts:
+            for owner in conflict.owners:
+                rec = self._records.get(owner)
+                if rec is not None and rec.status != "builtin":
+                    rec.status = "conflict"
+                    rec.error = "; ".join(str(c) for c in self.conflicts if owner in c.owners)
+            if conflict not in self._warned:
+                self._warned.add(conflict)
+                log.warning("omniact skill conflict: %s", conflict)
+        if self.strict and self.conflicts:
+            first = self.conflicts[0]
+            raise PluginError(next(o for o in first.owners if o != first.kept), str(first))
+        return kept
 
     def _failed_count(self) -> int:
         return sum(r.status == "failed" for r in self._records.values())

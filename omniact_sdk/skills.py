@@ -121,6 +121,14 @@ class SkillContext:
                 self.resources[key] = factory()
             return self.resources[key]
 
+    def check_may_act(self, what: str = "an action") -> None:
+        """Raise ``CallAlreadyReported`` when this call's result was already reported
+        (see :mod:`omniact_sdk.call_scope`); call it before each action a skill takes
+        by its own means."""
+        from .call_scope import check_may_act
+
+        check_may_act(what)
+
     def remaining(self) -> Optional[float]:
         if self.deadline is None:
             return None
@@ -159,6 +167,11 @@ class Skill(ABC):
     #: HAL interfaces (``Arm``, ``Gripper``, ...) the deployment must have a device
     #: of for this skill to be offered; () for skills that need no hardware.
     requires: ClassVar[tuple[type, ...]] = ()
+    #: ``"thread"``: runs in a thread of the executor and honours ``ctx.cancel``
+    #: (acting only through SDK primitives, or checking ``ctx.check_may_act()``);
+    #: ``"process"``: a cyber skill that cannot be cancelled runs in a child
+    #: process, killed at its time limit (it gets no shared resources or devices).
+    isolation: ClassVar[str] = "thread"
 
     @abstractmethod
     def execute(self, params: Any, ctx: SkillContext) -> SkillResult:
@@ -224,6 +237,13 @@ def _check_skill(obj: Skill) -> None:
         raise TypeError(f"skill {obj.name!r}: Params must be a pydantic model class")
 
 
+def checked_skill(item: Union[Skill, type[Skill]]) -> Skill:
+    """A skill instance (a class is instantiated), checked to have the skill attributes."""
+    obj = item() if isinstance(item, type) else item
+    _check_skill(obj)
+    return obj
+
+
 class SkillRegistry:
     """Every skill of a deployment, by name and alias."""
 
@@ -234,8 +254,7 @@ class SkillRegistry:
 
     def register(self, item: Union[Skill, type[Skill]], *, owner: str = "") -> Skill:
         """Add a skill (instance or class). Duplicate names and aliases are errors."""
-        obj = item() if isinstance(item, type) else item
-        _check_skill(obj)
+        obj = checked_skill(item)
         for label in (obj.name, *obj.aliases):
             if label in self._skills or label in self._aliases:
                 holder = self._owner.get(self._aliases.get(label, label), "?")

@@ -45,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import ConfigError
     from ..session import Session
     from ..live import LivePrinter
+    from ..signals import stop_on_signals
 
     if not args.request and not args.speech:
         raise ConfigError("give a REQUEST or --speech WAV")
@@ -53,6 +54,8 @@ def run(args: argparse.Namespace) -> int:
     printer = LivePrinter(sys.stderr if args.json else sys.stdout)
     with Session(deployment, planner=args.planner, monitor=not args.no_monitor, memory=memory,
                  runs_root=args.runs_dir, on_event=printer, max_steps=args.max_steps) as session:
+        for conflict in session.runtime.host.conflicts:
+            print(f"omniact run: skill conflict: {conflict}", file=sys.stderr)
         if args.say:
             from ..speech import speech_out
 
@@ -63,7 +66,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"heard: {request!r}", file=sys.stderr if args.json else sys.stdout)
             if not request.strip():
                 raise ConfigError(f"nothing was recognised in {args.speech}")
-        result = session.handle(request)
+        assert session.executor is not None
+        with stop_on_signals(session.executor.emergency_stop) as signals:
+            result = session.handle(request)
     if args.report and result.run_dir:
         from ..report import write_report
 
@@ -75,4 +80,6 @@ def run(args: argparse.Namespace) -> int:
                           "error": result.error}, indent=2))
     else:
         print(f"run folder: {result.run_dir}")
+    if signals.exit_code is not None:
+        return signals.exit_code
     return 0 if result.outcome in ("done", "needs_human") else 1

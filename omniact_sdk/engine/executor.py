@@ -1,6 +1,10 @@
 """The executor: runs a validated planner step and returns structured feedback.
 
-- Every call of a step runs in a worker thread; independent calls run at once.
+- Every call of a step runs in its own daemon thread (:mod:`.calls`), bounded
+  per skill; independent calls run at once. A call reported with a code
+  (TIMEOUT, CANCELLED) never acts afterwards: its :class:`~omniact_sdk.call_scope.CallScope`
+  is closed, so SDK primitives refuse for it, and a skill with
+  ``isolation = "process"`` runs in a child process killed at its time limit.
 - Cyber calls: the skill's result code is the verification.
 - Physical calls: a cancellable task with a time limit, watched by the monitor
   at ``monitor_rate_hz`` (:mod:`.watch`); on an anomaly the devices are halted
@@ -26,8 +30,10 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Sequence
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..actions import ActionType, CallOutcome, Domain, ResultCode, SkillResult, StepFeedback
+from ..call_scope import CallScope, bound_scope
 from ..errors import SkillFailure
 from ..skills import CancelToken, SkillContext
+from .calls import CallThreads, run_in_process
 from .estop import EmergencyStop
 from .pump import FramePump
 from .reflection import FailureReflection, ReflectionSink, deliver, reflect
@@ -57,7 +63,10 @@ class ExecutorSettings(BaseModel):
     frame_timeout_s: float = Field(default=1.5, gt=0, description="no new camera frames for this long halts them")
     halt_grace_s: float = Field(default=3.0, ge=0, description="how long a halted skill may take to return")
     latch_halt: bool = Field(default=True, description="deactivate halted devices until the skill has returned")
-    max_workers: int = Field(default=8, ge=1, le=64)
+    max_workers: int = Field(default=4, ge=1, le=64, description="calls of one skill that may be unfinished at "
+                             "once (running, or left behind after their time limit); more are refused UNAVAILABLE")
+    isolate: list[str] = Field(default_factory=list, description="cyber skills to run in a child process that is "
+                               "killed at the time limit (as isolation = 'process' in the skill)")
     during_frames: int = Field(default=3, ge=0, le=16, description="frames per camera kept as 'during'")
     verify: bool = Field(default=True, description="run the post-action check after physical calls")
     watch: bool = Field(default=True, description="watch physical calls while they run")
@@ -105,8 +114,10 @@ class Executor:
                              f"devices: {sorted(self.devices)}")
         self.pump = FramePump({n: self.devices[n] for n in names}, self.sensory, self.config.monitor_rate_hz)  # type: ignore[misc]
         self.estop = EmergencyStop()
-        self._pool = cf.ThreadPoolExecutor(max_workers=self.config.max_workers, thread_name_prefix="omniact-skill")
+        self._threads = CallThreads(self.config.max_workers)
         self._running: dict[int, Halter] = {}
+        self._cyber_stops: dict[int, threading.Event] = {}  # set by the e-stop: a running cyber call is reported
+        self._scopes: dict[int, CallScope] = {}  # calls whose skill has not returned
         self._running_lock = threading.Lock()
         self._ids = iter(range(1, 1 << 62))
         self.last_reflections: list[FailureReflection] = []
@@ -118,8 +129,11 @@ class Executor:
         self.estop.trigger(reason)
         with self._running_lock:
             halters = list(self._running.values())
+            stops = list(self._cyber_stops.values())
         for h in halters:
             h.halt(f"emergency stop: {reason}")
+        for event in stops:
+            event.set()
         devices = self._motion_devices()
         errors = halt_devices(devices)
         # Latched means inactive: no thread can command a device until the reset.
@@ -213,16 +227,70 @@ class Executor:
         return self._run_cyber(bound)
 
     # -- cyber -------------------------------------------------------------------
+    def _isolated(self, bound: "BoundCall") -> bool:
+        return getattr(bound.skill, "isolation", "thread") == "process" or bound.name in self.config.isolate
+
+    def _start(self, bound: "BoundCall", ctx: SkillContext, scope: CallScope, call_id: int
+               ) -> Optional["cf.Future[SkillResult]"]:
+        """The skill in a thread of its own, bound to ``scope``; None when refused."""
+        def run() -> SkillResult:
+            try:
+                with bound_scope(scope):
+                    return _execute(bound, ctx)
+            finally:
+                with self._running_lock:
+                    self._scopes.pop(call_id, None)
+
+        with self._running_lock:
+            self._scopes[call_id] = scope
+        fut = self._threads.start(bound.name, run)
+        if fut is None:
+            with self._running_lock:
+                self._scopes.pop(call_id, None)
+        return fut
+
     def _run_cyber(self, bound: "BoundCall") -> CallOutcome:
         token = CancelToken()
         timeout = self._timeout(bound.name)
-        fut = self._pool.submit(_execute, bound, self._context(token, timeout))
+        ctx = self._context(token, timeout)
+        call_id = next(self._ids)
+        stop = threading.Event()
+        with self._running_lock:
+            self._cyber_stops[call_id] = stop
         try:
-            result = fut.result(timeout=timeout)
-        except cf.TimeoutError:
-            token.cancel("time limit")
-            result = SkillResult.failure(ResultCode.TIMEOUT, f"{bound.name} did not finish within {timeout:g} s")
+            if self._isolated(bound):
+                result = run_in_process(bound, ctx, timeout, _execute, stop)
+            else:
+                result = self._wait_cyber(bound, ctx, token, timeout, stop, call_id)
+        finally:
+            with self._running_lock:
+                self._cyber_stops.pop(call_id, None)
         return CallOutcome(call=bound.call, result=result, state_update=result.message)
+
+    def _wait_cyber(self, bound: "BoundCall", ctx: SkillContext, token: CancelToken, timeout: float,
+                    stop: threading.Event, call_id: int) -> SkillResult:
+        scope = CallScope(bound.name)
+        fut = self._start(bound, ctx, scope, call_id)
+        if fut is None:
+            return self._threads.refusal(bound.name)
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                return fut.result(timeout=max(0.0, min(0.05, deadline - time.monotonic())))
+            except cf.TimeoutError:
+                pass
+            if stop.is_set():
+                code, reason = ResultCode.CANCELLED, f"stopped by the emergency stop ({self.estop.reason})"
+            elif time.monotonic() >= deadline:
+                code, reason = ResultCode.TIMEOUT, f"{bound.name} did not finish within {timeout:g} s"
+            else:
+                continue
+            if fut.done():
+                return fut.result()  # it finished in the same instant
+            scope.close(code.value)  # from here on it may not act: the planner hears it did not
+            token.cancel(reason)
+            data = {"emergency_stop": True} if code is ResultCode.CANCELLED else {}
+            return SkillResult.failure(code, reason + "; it was cancelled and cannot act any more", **data)
 
     # -- physical ----------------------------------------------------------------
     def _run_physical(self, bound: "BoundCall") -> CallOutcome:
@@ -260,12 +328,19 @@ class Executor:
             if watcher is not None:
                 self.pump.acquire()
                 watcher.start()
-            fut = self._pool.submit(_execute, bound, self._context(token, timeout, lambda f, n: progress.append((f, n))))
-            result = self._supervise(fut, watcher, halter, timeout)
+            scope = CallScope(bound.name)
+            fut = self._start(bound, self._context(token, timeout, lambda f, n: progress.append((f, n))), scope,
+                              call_id)
+            if fut is None:
+                result = self._threads.refusal(bound.name)
+            else:
+                result = self._supervise(fut, watcher, halter, timeout)
+                if not fut.done():
+                    scope.close(result.code.value)  # left behind: its device commands are refused from now on
             if watcher is not None:
                 watcher.stop()
             halter.close()  # from here on a late anomaly cannot touch the devices
-            if fut.done() and not self.estop.latched:
+            if not self.estop.latched:  # returned, or left behind and refused: the next call may use them
                 errors = halter.restore()
                 if errors:
                     result.data["restore_errors"] = errors
@@ -393,8 +468,12 @@ class Executor:
 
     # -- teardown ----------------------------------------------------------------
     def close(self) -> None:
+        """Stop the frame pump and the monitor; calls still unfinished may not act any more."""
+        with self._running_lock:
+            scopes = list(self._scopes.values())
+        for scope in scopes:
+            scope.close("CANCELLED (the executor closed)")
         self.pump.close()
-        self._pool.shutdown(wait=False, cancel_futures=True)
         if self.monitor is not None:
             self.monitor.close()
 

@@ -28,6 +28,7 @@ from typing import Any, Callable, ClassVar, Optional, TypeVar
 from pydantic import BaseModel, ConfigDict
 
 from ..errors import OmniActError
+from ..call_scope import check_may_act
 
 __all__ = [
     "Device",
@@ -269,6 +270,7 @@ def command(fn: F) -> F:
     @functools.wraps(fn)
     def wrapper(self: Device, *args: Any, **kwargs: Any) -> Any:
         _require(self, (LifecycleState.ACTIVE,), f"{fn.__name__}()")
+        check_may_act(f"{self.name}: {fn.__name__}()")  # a thread left behind by a reported call
         return fn(self, *args, **kwargs)
 
     return wrapper  # type: ignore[return-value]

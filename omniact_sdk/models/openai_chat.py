@@ -3,6 +3,13 @@ SGLang, llama.cpp server, Ollama, hosted APIs), standard library only.
 
 Transient failures (connection errors, timeouts, HTTP 429 and 5xx) are retried
 with exponential backoff; token usage is recorded per call and in total.
+``timeout`` is a wall-clock deadline over each attempt's whole exchange
+(connect, request, status line, headers, body), not a per-read limit, and
+``deadline`` bounds all attempts together; an answer larger than
+``max_response_bytes`` is refused unread. An answer of an unexpected shape is
+repaired where the meaning is plain (content given as a list of text parts,
+token counts that are not numbers) and is otherwise a :class:`ModelError` that
+says what was wrong, never a ``RecursionError`` or ``AttributeError``.
 Structured output is requested in the form the server honours
 (``response_format``):
 
@@ -14,17 +21,19 @@ Structured output is requested in the form the server honours
 
 from __future__ import annotations
 
+import http.client
 import json
 import os
 import random
 import socket
+import ssl
 import threading
 import time
-import urllib.error
-import urllib.request
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Literal, Optional, Sequence
+from urllib.parse import urlsplit
 
+from ..deadline import SocketDeadline
 from .errors import ModelError, ModelTimeoutError, ModelUnavailableError
 from .images import ImageLike, image_data_url
 
@@ -32,6 +41,7 @@ ResponseFormat = Literal["json_schema", "json_object_schema", "json_object", "no
 _RESPONSE_FORMATS = ("json_schema", "json_object_schema", "json_object", "none")
 _RETRY_STATUS = frozenset({408, 409, 425, 429, 500, 502, 503, 504})
 _MAX_BODY_SHOWN = 300
+_CHUNK = 64 * 1024
 
 Message = dict[str, Any]
 
@@ -71,11 +81,18 @@ class Usage:
 
     @classmethod
     def from_json(cls, data: Any) -> "Usage":
+        """Token counts; a missing or malformed count (not a whole number >= 0) reads as 0."""
         if not isinstance(data, dict):
             return cls()
-        prompt = int(data.get("prompt_tokens") or 0)
-        completion = int(data.get("completion_tokens") or 0)
-        return cls(prompt, completion, int(data.get("total_tokens") or prompt + completion))
+        prompt = _count(data.get("prompt_tokens"))
+        completion = _count(data.get("completion_tokens"))
+        return cls(prompt, completion, _count(data.get("total_tokens")) or prompt + completion)
+
+
+def _count(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value or value < 0:
+        return 0
+    return int(min(value, 1 << 62))
 
 
 @dataclass
@@ -95,8 +112,11 @@ class OpenAIChatClient:
     """Chat completions over HTTP. Thread-safe; one instance per endpoint.
 
     ``api_key`` falls back to the environment variable named by ``api_key_env``;
-    local servers need none. ``timeout`` bounds each attempt (connect and each
-    read), ``max_retries`` counts attempts after the first.
+    local servers need none. ``timeout`` is the wall-clock limit of each
+    attempt, whole exchange included; ``deadline`` (default: every attempt's
+    timeout plus the backoff between them) bounds one :meth:`chat` call;
+    ``max_retries`` counts attempts after the first; ``max_response_bytes``
+    caps an answer's size.
     """
 
     def __init__(
@@ -115,6 +135,9 @@ class OpenAIChatClient:
         max_tokens: Optional[int] = 1024,
         headers: Optional[dict[str, str]] = None,
         extra_body: Optional[dict[str, Any]] = None,
+        deadline: Optional[float] = None,
+        max_response_bytes: int = 8 * 1024 * 1024,
+        ssl_context: Optional[ssl.SSLContext] = None,
     ) -> None:
         if response_format not in _RESPONSE_FORMATS:
             raise ValueError(f"response_format must be one of {', '.join(_RESPONSE_FORMATS)}, "
@@ -123,7 +146,14 @@ class OpenAIChatClient:
             raise ValueError("timeout must be positive (seconds)")
         if max_retries < 0:
             raise ValueError("max_retries must be >= 0")
+        if deadline is not None and deadline <= 0:
+            raise ValueError("deadline must be positive (seconds)")
+        if max_response_bytes < 1024:
+            raise ValueError("max_response_bytes must be at least 1024")
         self.url = _completions_url(base_url)
+        parts = urlsplit(self.url)
+        if parts.scheme not in ("http", "https") or not parts.hostname:
+            raise ValueError(f"base_url must be an http:// or https:// URL, not {base_url!r}")
         self.model = model
         self.api_key = api_key if api_key is not None else os.environ.get(api_key_env) or None
         self.timeout = float(timeout)
@@ -135,6 +165,9 @@ class OpenAIChatClient:
         self.max_tokens = max_tokens
         self.headers = dict(headers or {})
         self.extra_body = dict(extra_body or {})
+        self.deadline = float(deadline) if deadline is not None else None
+        self.max_response_bytes = int(max_response_bytes)
+        self.ssl_context = ssl_context
         self.usage = Usage()
         self.calls = 0
         self._lock = threading.Lock()
@@ -187,15 +220,23 @@ class OpenAIChatClient:
                                temperature=temperature, max_tokens=max_tokens, stream=stream)
         data = json.dumps(body).encode("utf-8")
         started = time.monotonic()
+        ends = started + (self.deadline if self.deadline is not None
+                          else (self.timeout + self.backoff_max) * (self.max_retries + 1))
         last: Optional[ModelError] = None
+        tries = 0
         for attempt in range(1, self.max_retries + 2):
+            left = ends - time.monotonic()
+            if left <= 0:
+                break
+            tries = attempt
             try:
-                completion = self._post(data, stream=stream)
+                completion = self._post(data, stream=stream, until=time.monotonic() + min(self.timeout, left))
             except _Transient as exc:
                 last = exc.error
-                if attempt > self.max_retries:
+                pause = self._delay(attempt, exc.retry_after)
+                if attempt > self.max_retries or time.monotonic() + pause >= ends:
                     break
-                time.sleep(self._delay(attempt, exc.retry_after))
+                time.sleep(pause)
                 continue
             completion.latency_s = time.monotonic() - started
             completion.attempts = attempt
@@ -203,9 +244,9 @@ class OpenAIChatClient:
                 self.usage.add(completion.usage)
                 self.calls += 1
             return completion
-        assert last is not None
-        tries = self.max_retries + 1
-        detail = f"{last} (after {tries} attempt{'s' if tries > 1 else ''})"
+        if last is None:
+            last = ModelTimeoutError(f"no answer from {self.url} within the deadline")
+        detail = f"{last} (after {tries} attempt{'s' if tries != 1 else ''}, {time.monotonic() - started:.1f} s)"
         if isinstance(last, ModelTimeoutError):
             raise ModelTimeoutError(f"{detail}; check that the server is up and not overloaded, "
                                     f"or raise the client's timeout ({self.timeout:g} s)",
@@ -219,32 +260,84 @@ class OpenAIChatClient:
         base = min(self.backoff * (2 ** (attempt - 1)), self.backoff_max)
         return base * (0.5 + random.random() / 2)  # jitter so clients do not retry in lockstep
 
-    def _post(self, data: bytes, *, stream: bool) -> ChatCompletion:
-        headers = {"Content-Type": "application/json", "Accept": "application/json", **self.headers}
+    def _connection(self, timeout: float) -> http.client.HTTPConnection:
+        parts = urlsplit(self.url)
+        host, port = parts.hostname or "", parts.port
+        if parts.scheme == "https":
+            return http.client.HTTPSConnection(host, port, timeout=timeout,
+                                               context=self.ssl_context or ssl.create_default_context())
+        return http.client.HTTPConnection(host, port, timeout=timeout)
+
+    def _post(self, data: bytes, *, stream: bool, until: float) -> ChatCompletion:
+        """One attempt, all of it (connect to the last byte) before ``until`` (monotonic)."""
+        headers = {"Content-Type": "application/json", "Accept": "application/json",
+                   "Accept-Encoding": "identity", **self.headers}
         if self.api_key:
             headers["Authorization"] = f"Bearer {self.api_key}"
-        request = urllib.request.Request(self.url, data=data, headers=headers, method="POST")
+        parts = urlsplit(self.url)
+        target = parts.path + (f"?{parts.query}" if parts.query else "")
+        limit = max(0.001, until - time.monotonic())
+        timed_out = _Transient(ModelTimeoutError(f"no answer from {self.url} within {self.timeout:g} s"))
+        conn = self._connection(limit)
         try:
-            with urllib.request.urlopen(request, timeout=self.timeout) as response:
-                if stream:
-                    return _read_stream(response)
-                payload = response.read()
-        except urllib.error.HTTPError as exc:
-            text = _body_text(exc)
-            message = f"{self.url} answered HTTP {exc.code}: {text[:_MAX_BODY_SHOWN]}"
-            if exc.code in _RETRY_STATUS:
-                raise _Transient(ModelUnavailableError(message, status=exc.code, body=text),
-                                 _retry_after(exc.headers.get("Retry-After"))) from None
-            raise ModelError(message, status=exc.code, body=text) from None
-        except (socket.timeout, TimeoutError) as exc:
-            raise _Transient(ModelTimeoutError(f"no answer from {self.url} within {self.timeout:g} s")) from exc
-        except urllib.error.URLError as exc:
-            if isinstance(exc.reason, (socket.timeout, TimeoutError)):
-                raise _Transient(ModelTimeoutError(f"no answer from {self.url} within {self.timeout:g} s")) from exc
-            raise _Transient(ModelUnavailableError(f"cannot reach {self.url}: {exc.reason}")) from exc
-        except (ConnectionError, OSError) as exc:  # reset mid-response, refused
-            raise _Transient(ModelUnavailableError(f"connection to {self.url} failed: {exc}")) from exc
+            try:
+                conn.connect()
+            except (socket.timeout, TimeoutError):
+                raise timed_out from None
+            except ssl.SSLError as exc:
+                raise ModelUnavailableError(f"TLS with {self.url} failed: {exc}") from None
+            except OSError as exc:
+                raise _Transient(ModelUnavailableError(f"cannot reach {self.url}: {exc}")) from exc
+            assert conn.sock is not None
+            guard = SocketDeadline(conn.sock, until)
+            try:
+                with guard:
+                    conn.request("POST", target, body=data, headers=headers)
+                    response = conn.getresponse()
+                    if response.status >= 400:
+                        text = self._read_body(response).decode("utf-8", "replace")
+                        message = f"{self.url} answered HTTP {response.status}: {text[:_MAX_BODY_SHOWN]}"
+                        if response.status in _RETRY_STATUS:
+                            raise _Transient(ModelUnavailableError(message, status=response.status, body=text),
+                                             _retry_after(response.getheader("Retry-After")))
+                        raise ModelError(message, status=response.status, body=text)
+                    if stream:
+                        completion = _read_stream(response, self.max_response_bytes, self.url)
+                    else:
+                        payload = self._read_body(response)
+                if guard.fired:
+                    raise timed_out
+            except (socket.timeout, TimeoutError):
+                raise timed_out from None
+            except (http.client.HTTPException, OSError) as exc:  # reset mid-response, refused, cut by the deadline
+                if guard.fired:
+                    raise timed_out from None
+                raise _Transient(ModelUnavailableError(f"connection to {self.url} failed: "
+                                                       f"{type(exc).__name__}: {exc}")) from exc
+        finally:
+            conn.close()
+        if stream:
+            return completion
         return _parse_completion(payload, self.url)
+
+    def _read_body(self, response: http.client.HTTPResponse) -> bytes:
+        length = response.getheader("Content-Length")
+        if length and length.isdigit() and int(length) > self.max_response_bytes:
+            raise ModelError(_too_large(self.url, self.max_response_bytes))
+        chunks, size = [], 0
+        while True:
+            chunk = response.read1(_CHUNK)
+            if not chunk:
+                return b"".join(chunks)
+            size += len(chunk)
+            if size > self.max_response_bytes:
+                raise ModelError(_too_large(self.url, self.max_response_bytes))
+            chunks.append(chunk)
+
+
+def _too_large(url: str, limit: int) -> str:
+    return (f"{url} sent an answer larger than {limit} bytes; it was refused unread "
+            "(raise max_response_bytes if that is expected)")
 
 
 class _Transient(Exception):
@@ -270,36 +363,63 @@ def _retry_after(value: Optional[str]) -> Optional[float]:
         return None
 
 
-def _body_text(exc: urllib.error.HTTPError) -> str:
-    try:
-        return exc.read().decode("utf-8", "replace")
-    except Exception:
-        return ""
-
-
 def _parse_completion(payload: bytes, url: str) -> ChatCompletion:
+    shown = payload[:_MAX_BODY_SHOWN].decode("utf-8", "replace")
+
+    def bad(why: str) -> ModelError:
+        return ModelError(f"{url} answered something that is not a chat completion ({why}): {shown}")
+
     try:
         data = json.loads(payload)
-        choice = data["choices"][0]
-        message = choice.get("message") or {}
-        text = message.get("content")
-        if text is None and message.get("tool_calls"):
-            text = message["tool_calls"][0]["function"]["arguments"]
-    except (ValueError, KeyError, IndexError, TypeError) as exc:
-        shown = payload[:_MAX_BODY_SHOWN].decode("utf-8", "replace")
-        raise ModelError(f"{url} answered something that is not a chat completion ({exc}): {shown}") from None
-    return ChatCompletion(text=text or "", model=str(data.get("model", "")),
-                          finish_reason=str(choice.get("finish_reason") or ""),
+    except RecursionError:
+        raise bad("the JSON is nested too deeply") from None
+    except ValueError as exc:
+        raise bad(f"not JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise bad(f"a JSON {type(data).__name__}, not an object")
+    choices = data.get("choices")
+    if not isinstance(choices, list) or not choices:
+        raise bad("no 'choices' list")
+    choice = choices[0]
+    if not isinstance(choice, dict):
+        raise bad(f"choices[0] is a {type(choice).__name__}, not an object")
+    message = choice.get("message")
+    if message is None:
+        message = {}
+    if not isinstance(message, dict):
+        raise bad(f"choices[0].message is a {type(message).__name__}, not an object")
+    text = _content_text(message.get("content"))
+    if text is None:
+        calls = message.get("tool_calls")
+        if calls:
+            try:
+                text = calls[0]["function"]["arguments"]
+            except (KeyError, IndexError, TypeError):
+                raise bad("choices[0].message.tool_calls[0] has no function arguments") from None
+            if not isinstance(text, str):
+                raise bad("the tool call's arguments are not a string")
+    return ChatCompletion(text=text or "", model=str(data.get("model") or "")[:200],
+                          finish_reason=str(choice.get("finish_reason") or "")[:64],
                           usage=Usage.from_json(data.get("usage")), raw=data)
 
 
-def _read_stream(response: Any) -> ChatCompletion:
-    """Accumulate a server-sent-events stream of completion chunks."""
+def _content_text(content: Any) -> Optional[str]:
+    """A message's text: a string, or the text parts of an OpenAI content-parts list joined."""
+    if content is None or isinstance(content, str):
+        return content
+    if isinstance(content, list):
+        texts = [p.get("text") for p in content if isinstance(p, dict) and p.get("type") in ("text", "output_text")]
+        return "".join(t for t in texts if isinstance(t, str))
+    return str(content) if isinstance(content, (int, float)) else None
+
+
+def _read_stream(response: Any, max_bytes: int, url: str) -> ChatCompletion:
+    """Accumulate a server-sent-events stream of completion chunks (at most ``max_bytes`` read)."""
     parts: list[str] = []
     usage = Usage()
     finish = ""
     model = ""
-    for line in _lines(response):
+    for line in _lines(response, max_bytes, url):
         if not line.startswith("data:"):
             continue
         chunk = line[5:].strip()
@@ -307,20 +427,32 @@ def _read_stream(response: Any) -> ChatCompletion:
             break
         try:
             data = json.loads(chunk)
-        except ValueError:
+        except (ValueError, RecursionError):
             continue
-        model = data.get("model", model)
+        if not isinstance(data, dict):
+            continue
+        model = str(data.get("model") or model)
         if data.get("usage"):
             usage = Usage.from_json(data["usage"])
-        for choice in data.get("choices") or []:
-            delta = choice.get("delta") or {}
-            if delta.get("content"):
-                parts.append(delta["content"])
+        for choice in data.get("choices") if isinstance(data.get("choices"), list) else []:
+            if not isinstance(choice, dict):
+                continue
+            delta = choice.get("delta") if isinstance(choice.get("delta"), dict) else {}
+            text = _content_text(delta.get("content"))
+            if text:
+                parts.append(text)
             if choice.get("finish_reason"):
-                finish = choice["finish_reason"]
+                finish = str(choice["finish_reason"])
     return ChatCompletion(text="".join(parts), model=model, finish_reason=finish, usage=usage)
 
 
-def _lines(response: Any) -> Iterable[str]:
-    for raw in response:
+def _lines(response: Any, max_bytes: int, url: str) -> Iterable[str]:
+    size = 0
+    while True:
+        raw = response.readline(max_bytes + 1)
+        if not raw:
+            return
+        size += len(raw)
+        if size > max_bytes:
+            raise ModelError(_too_large(url, max_bytes))
         yield raw.decode("utf-8", "replace").rstrip("\r\n")

@@ -136,8 +136,9 @@ class _Motion:
                     done(False)
                     return
 
-        self._thread = threading.Thread(target=run, name="mock-motion", daemon=True)
-        self._thread.start()
+        thread = threading.Thread(target=run, name="mock-motion", daemon=True)
+        thread.start()
+        self._thread = thread  # only once started: a stop() from another thread may join it at any time
 
     @property
     def moving(self) -> bool:

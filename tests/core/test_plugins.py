@@ -121,7 +121,7 @@ def test_hand_registered_plugin_and_duplicate_name():
         host.register(Mine(), name="mine")
 
 
-def test_duplicate_skill_name_across_plugins_fails_the_later_plugin():
+def test_a_plugin_cannot_replace_a_core_skill():
     from omniact_sdk.builtin import Speak
 
     class Copycat:
@@ -134,7 +134,8 @@ def test_duplicate_skill_name_across_plugins_fails_the_later_plugin():
     registry = host.skills()
     assert registry.owner("speak") == "core"
     rec = _record(host, "copycat")
-    assert rec.status == "failed" and "already registered" in rec.error
+    assert rec.status == "conflict" and "belongs to the built-in core" in rec.error
+    assert [str(c.label) for c in host.conflicts] == ["speak"]
 
 
 def test_hosts_do_not_share_state():

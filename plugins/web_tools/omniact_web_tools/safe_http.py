@@ -10,8 +10,12 @@ DNS rebinding. Here every request:
   loopback or link-local address is refused unless the configured host itself
   is such an address (``127.0.0.1``, ``localhost``, ``192.168.1.5``) or the
   deployment allows private networks;
-* has a connect timeout and an overall read budget, reads the body in chunks up
-  to a size cap, asks for no compression (no decompression bombs);
+* has a connect timeout and a wall-clock budget over the whole exchange (the
+  socket is shut down when it runs out, so a server dripping its headers or
+  body a byte at a time cannot stretch it), reads the body in chunks up to a
+  size cap, asks for no compression (no decompression bombs);
+* is refused once the tool call it belongs to was reported (timed out or
+  cancelled): a reported call never acts afterwards;
 * is retried with exponential backoff only when it is an idempotent ``GET``.
 
 Every failure is a :class:`~omniact_sdk.errors.SkillFailure` with a result
@@ -32,6 +36,8 @@ from typing import Any, Iterable, Mapping, Optional
 from urllib.parse import urlencode, urljoin, urlsplit
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.call_scope import check_may_act
+from omniact_sdk.deadline import SocketDeadline
 from omniact_sdk.errors import SkillCancelled, SkillFailure
 from omniact_sdk.skills import CancelToken
 
@@ -317,42 +323,46 @@ class SafeHttpClient:
                   body: Optional[bytes], shown: str, budget_end: float) -> HttpResponse:
         sock = conn.sock  # kept: http.client drops conn.sock once a response says "close"
         assert sock is not None
-
-        def arm() -> None:
-            left = budget_end - time.monotonic()
-            if left <= 0:
-                raise TimeoutError
-            sock.settimeout(left)
-
+        if budget_end - time.monotonic() <= 0:
+            raise _Retryable(SkillFailure(ResultCode.TIMEOUT, f"no time left for {shown}", reason="timeout"))
+        check_may_act(f"{method} {shown}")  # the last moment before the request can have an effect
+        sock.settimeout(max(0.001, budget_end - time.monotonic()))
+        guard = SocketDeadline(sock, budget_end)
         try:
-            arm()
-            conn.request(method, target, body=body, headers=headers)
-            resp = conn.getresponse()
-            length = resp.getheader("Content-Length")
-            if length and length.isdigit() and int(length) > self.policy.max_bytes:
-                raise self._too_large(method, shown, resp.status)
-            chunks: list[bytes] = []
-            size = 0
-            while not resp.isclosed():  # it closes itself (and the socket) after the last byte
-                self._check_cancel()
-                arm()
-                chunk = resp.read1(_CHUNK)  # returns what one chunk holds, so the budget is re-checked often
-                if not chunk:
-                    break
-                size += len(chunk)
-                if size > self.policy.max_bytes:
+            with guard:
+                conn.request(method, target, body=body, headers=headers)
+                resp = conn.getresponse()
+                length = resp.getheader("Content-Length")
+                if length and length.isdigit() and int(length) > self.policy.max_bytes:
                     raise self._too_large(method, shown, resp.status)
-                chunks.append(chunk)
+                chunks: list[bytes] = []
+                size = 0
+                while not resp.isclosed():  # it closes itself (and the socket) after the last byte
+                    self._check_cancel()
+                    chunk = resp.read1(_CHUNK)  # returns what one chunk holds, so cancellation is checked often
+                    if not chunk:
+                        break
+                    size += len(chunk)
+                    if size > self.policy.max_bytes:
+                        raise self._too_large(method, shown, resp.status)
+                    chunks.append(chunk)
+                if guard.fired:  # the shut-down socket read as the end of the body
+                    raise TimeoutError
         except (TimeoutError, socket.timeout):
-            self.attempts_log.append(f"{method} {shown} -> timeout")
-            raise _Retryable(SkillFailure(ResultCode.TIMEOUT, f"{shown} did not answer within {self.policy.timeout_s:.1f}s",
-                                       reason="timeout")) from None
-        except (http.client.HTTPException, ConnectionError) as exc:
+            raise self._timed_out(method, shown) from None
+        except (http.client.HTTPException, OSError) as exc:
+            if guard.fired:
+                raise self._timed_out(method, shown) from None
             self.attempts_log.append(f"{method} {shown} -> broken")
             raise _Retryable(SkillFailure(ResultCode.UNAVAILABLE, f"{shown} sent a broken response ({type(exc).__name__})",
                                        reason="bad_response")) from None
         self.attempts_log.append(f"{method} {shown} -> {resp.status}")
         return HttpResponse(resp.status, resp.msg, b"".join(chunks), shown)
+
+    def _timed_out(self, method: str, shown: str) -> "_Retryable":
+        self.attempts_log.append(f"{method} {shown} -> timeout")
+        return _Retryable(SkillFailure(ResultCode.TIMEOUT, f"{shown} did not answer within {self.policy.timeout_s:.1f}s",
+                                       reason="timeout"))
 
     def _too_large(self, method: str, shown: str, status: int) -> SkillFailure:
         self.attempts_log.append(f"{method} {shown} -> too large")
