@@ -53,7 +53,7 @@ class AgentEvent:
 @dataclass
 class RunResult:
     request: str
-    outcome: str  # done | step_limit | needs_human | estop | error
+    outcome: str  # done | failed | step_limit | needs_human | estop | error
     final_report: Optional[str]
     steps: int
     question: Optional[str] = None
@@ -256,6 +256,11 @@ class Agent:
         except Exception as exc:  # the run ends with a trace, not a traceback
             log.exception("agent loop failed")
             result.outcome, result.error = "error", f"{type(exc).__name__}: {exc}"
+        if result.outcome == "done":
+            failed = unrecovered_failures(history)
+            if failed:  # the planner stopped, but not everything it tried worked
+                result.outcome = "failed"
+                result.error = "not done: " + "; ".join(failed)
         spoken = result.spoken
         result.final_report = spoken[-1] if spoken else None
         self.on_event(AgentEvent("done", result.steps, result.outcome,
@@ -264,6 +269,19 @@ class Agent:
             trace.finish(result.outcome, result.final_report)
             result.run_dir = str(trace.dir)
         return result
+
+
+def unrecovered_failures(history: list[StepFeedback]) -> list[str]:
+    """The calls whose action failed and never succeeded later in the run
+    (``"pick_and_place: TIMEOUT"``). A call the user's own rules refused is not
+    a failure: that refusal is what the user asked for."""
+    last: dict[str, CallOutcome] = {}
+    for feedback in history:
+        for o in feedback.outcomes:
+            if o.result.code is ResultCode.REJECTED and "rule" in o.result.data:
+                continue
+            last[o.call.action] = o
+    return [f"{a}: {o.result.code.value}" for a, o in last.items() if not o.ok]
 
 
 def _fmt(params: dict[str, Any]) -> str:

@@ -90,9 +90,9 @@ class Usage:
 
 
 def _count(value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value or value < 0:
-        return 0
-    return int(min(value, 1 << 62))
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < (1 << 53):
+        return 0  # NaN and infinity fail the range test too
+    return int(value)
 
 
 @dataclass

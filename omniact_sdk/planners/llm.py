@@ -11,7 +11,7 @@ import time
 from typing import TYPE_CHECKING, Any, Optional, Protocol, Sequence
 
 from ..actions import PlannerStep
-from ..validation import StepIssue, StepValidationError
+from ..validation import MAX_RAW_CHARS, StepIssue, StepValidationError
 from . import prompts
 from .errors import PlannerError
 
@@ -34,15 +34,22 @@ def extract_json(text: str) -> Any:
     """The JSON object in a model answer, tolerating code fences and prose around it,
     and raw control characters inside strings: llama-cpp-python's JSON grammar
     lets a constrained model write a raw newline into a string."""
+    if len(text) > MAX_RAW_CHARS:  # refused unread: neither parsed nor stored
+        raise StepValidationError([StepIssue("", f"the answer is {len(text)} characters; the limit is "
+                                                 f"{MAX_RAW_CHARS}: answer with one short JSON object")])
     cleaned = _FENCE.sub("", text.strip())
     try:
         return json.loads(cleaned, strict=False)
+    except RecursionError:
+        raise StepValidationError([StepIssue("", "the JSON is nested too deeply")]) from None
     except ValueError:
         pass
     start, end = cleaned.find("{"), cleaned.rfind("}")
     if start != -1 and end > start:
         try:
             return json.loads(cleaned[start:end + 1], strict=False)
+        except RecursionError:
+            raise StepValidationError([StepIssue("", "the JSON is nested too deeply")]) from None
         except ValueError:
             pass
     shown = text.strip()[:120] or "(empty answer)"
@@ -117,7 +124,8 @@ class LLMPlanner:
             started = time.perf_counter()
             completion = self.client.chat(messages, schema=schema, schema_name="planner_step")
             self.model_seconds += time.perf_counter() - started
-            self.last_answers.append(completion.text)
+            answer = _clipped(completion.text)  # what is kept and sent back: never more than the limit
+            self.last_answers.append(answer)
             try:
                 step = context.registry.validate_step(extract_json(completion.text)).step
             except StepValidationError as exc:
@@ -125,7 +133,7 @@ class LLMPlanner:
                     exc = StepValidationError([StepIssue("", "the answer was cut off at the token limit "
                                                              "(max_tokens); keep the analysis short"), *exc.issues])
                 error = exc
-                messages = messages + [assistant_message(completion.text), user_message(exc.feedback())]
+                messages = messages + [assistant_message(answer), user_message(exc.feedback())]
                 continue
             self.last_messages = messages
             return _numbered(step, context.step_number)
@@ -136,6 +144,12 @@ class LLMPlanner:
             f"the model gave no valid step in {self.max_repairs + 1} attempts; last problems: {problems}. "
             "Use a stronger model, enable schema-constrained output (response_format) or raise max_repairs."
         )
+
+
+def _clipped(text: str) -> str:
+    if len(text) <= MAX_RAW_CHARS:
+        return text
+    return text[:2000] + f"... [{len(text) - 2000} more characters cut]"
 
 
 def _numbered(step: PlannerStep, number: int) -> PlannerStep:

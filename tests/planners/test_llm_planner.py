@@ -166,8 +166,8 @@ def test_feedback_memory_and_image_reach_the_model(server: Any, registry: Any) -
     _planner(server).next_step(ctx)
     content = server.requests()[0]["body"]["messages"][1]["content"]
     text = content[0]["text"]
-    assert "PREEMPTED: monitor: object dropped" in text
-    assert "visual delta: the pillbox is on the table, not in the basket" in text
+    assert 'PREEMPTED: "monitor: object dropped"' in text
+    assert 'visual delta: "the pillbox is on the table, not in the basket"' in text
     assert "User prefers the blue basket." in text
     assert content[1]["image_url"]["url"].startswith("data:image/png;base64,")
 

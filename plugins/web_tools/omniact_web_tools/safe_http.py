@@ -288,10 +288,11 @@ class SafeHttpClient:
 
     def _once(self, method: str, url: str, headers: dict[str, str], body: Optional[bytes]) -> HttpResponse:
         origin = Origin.of(url)
+        shown = redact(url)
+        check_may_act(f"{method} {shown}")  # not even a connection for a call already reported
         ip = self._resolve(origin)
         parts = urlsplit(url)
         target = (parts.path or "/") + (f"?{parts.query}" if parts.query else "")
-        shown = redact(url)
         left = self._time_left()
         if left is not None and left <= 0:
             raise SkillFailure(ResultCode.TIMEOUT, f"no time left for {shown}", reason="timeout")
