@@ -83,12 +83,26 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except KeyboardInterrupt:
         print(f"omniact {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `omniact skills | head`: the reader has gone; so has our output
+        _drop_stdout()
+        return 0
     except Exception as exc:  # a clean message; the traceback with -vv
         if args.verbose >= 2:
             raise
         print(f"omniact {args.command}: error: {type(exc).__name__}: {exc} (-vv shows the traceback)",
               file=sys.stderr)
         return 1
+
+
+def _drop_stdout() -> None:
+    """Point stdout at /dev/null so the interpreter's final flush cannot fail again."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

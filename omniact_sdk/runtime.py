@@ -60,7 +60,10 @@ def build_devices(deployment: Deployment, host: "PluginHost") -> dict[str, "Devi
         key = f"devices.{name}"
         if entry.driver not in drivers:
             known = ", ".join(sorted(drivers)) or "none (is the plugin installed and not blocked?)"
-            raise ConfigError(f"{key}.driver: unknown driver {entry.driver!r}; known: {known}")
+            failed = [f"{r.name} ({r.error})" for r in host.records() if r.status == "failed"]
+            hint = ("; a plugin that failed to load may have provided it (a plugin whose hook fails loses "
+                    "everything it registers): " + "; ".join(failed)) if failed else ""
+            raise ConfigError(f"{key}.driver: unknown driver {entry.driver!r}; known: {known}{hint}")
         try:
             cls = resolve(drivers[entry.driver])
         except (ImportError, AttributeError) as exc:
@@ -99,11 +102,21 @@ class Runtime:
                     dev.activate()
                 except Exception as exc:
                     raise StartupError(f"device {name!r} ({type(dev).__name__}) failed to start: {exc}") from exc
-            self.host.pm.hook.omniact_runtime_started(runtime=self)
+            self._call_started_hooks()
         except BaseException:
             self.close()
             raise
         return self
+
+    def _call_started_hooks(self) -> None:
+        """``omniact_runtime_started``, plugin by plugin in pluggy's order, so that a
+        failure names the plugin that raised."""
+        for impl in reversed(self.host.pm.hook.omniact_runtime_started.get_hookimpls()):
+            try:
+                impl.function(*[{"runtime": self}[a] for a in impl.argnames])
+            except Exception as exc:
+                raise StartupError(f"plugin {impl.plugin_name!r}: omniact_runtime_started failed: "
+                                   f"{type(exc).__name__}: {exc}") from exc
 
     def on_close(self, callback: Callable[[], Any]) -> None:
         """Run ``callback`` when the runtime closes (last registered, first run)."""
@@ -186,8 +199,12 @@ class Runtime:
         return table[name](**options)
 
     def make_planner(self, name: Optional[str] = None, **options: Any) -> Any:
+        """The deployment's planner, or the one ``name`` picks (then the deployment's
+        ``[planner] options``, written for its own planner, do not apply)."""
         section = self.deployment.planner
-        return self._component("planner", self.host.planners(), name or section.name, {**section.options, **options})
+        name = name or section.name
+        base = section.options if name == section.name else {}
+        return self._component("planner", self.host.planners(), name, {**base, **options})
 
     def monitor_calibration(self) -> Optional[Mapping[str, Any]]:
         """The calibration a plugin provides for this deployment's cameras
@@ -220,6 +237,8 @@ class Runtime:
             memory = open_memory(self.host, **kwargs)
         except ValueError as exc:
             raise ConfigError(f"memory: {exc}") from None
+        except TypeError as exc:  # options the backend does not take
+            raise ConfigError(f"memory.options: {exc} (backend {kwargs.get('backend')!r})") from None
         self.resources["memory"] = memory
         return memory
 

@@ -117,6 +117,16 @@ def parse_json(raw: Any) -> Any:
     return raw
 
 
+def _strict_params(model: type[BaseModel], values: dict[str, Any]) -> BaseModel:
+    """Parameters validated as the strict JSON schema reads them: JSON types, no
+    lax coercion (``true`` is not 1, ``"1e1"`` is not 10.0, ``5`` is not ``"5"``)."""
+    try:
+        text = json.dumps(values, allow_nan=False)
+    except (TypeError, ValueError):  # not JSON (a planner handing Python objects): the lax way
+        return model.model_validate(values)
+    return model.model_validate_json(text, strict=True)
+
+
 def _accepts_none(annotation: Any) -> bool:
     if annotation is None or annotation is type(None) or annotation is Any:
         return True
@@ -194,7 +204,7 @@ def validate_step(registry: "SkillRegistry", raw: Any, *, max_calls: int = 8) ->
             )
         params: Optional[BaseModel] = None
         try:
-            params = skill.Params.model_validate(_drop_nulls_for_defaults(skill.Params, call.parameters))
+            params = _strict_params(skill.Params, _drop_nulls_for_defaults(skill.Params, call.parameters))
         except ValidationError as exc:
             issues.extend(_pydantic_issues(f"{prefix}.parameters", exc))
         except RecursionError:

@@ -50,7 +50,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.request and not args.speech:
         raise ConfigError("give a REQUEST or --speech WAV")
     deployment = load_deployment(args.config)
-    memory = {"backend": args.memory} if args.memory else None
+    memory = None
+    if args.memory and args.memory != deployment.memory.backend:  # the file's options are for its own backend
+        memory = {"backend": args.memory, "options": {}}
     printer = LivePrinter(sys.stderr if args.json else sys.stdout)
     with Session(deployment, planner=args.planner, monitor=not args.no_monitor, memory=memory,
                  runs_root=args.runs_dir, on_event=printer, max_steps=args.max_steps) as session:

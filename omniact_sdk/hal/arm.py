@@ -16,7 +16,7 @@ from .geometry import Box, Pose
 class ArmLimits(BaseModel):
     """Safety limits checked before any command reaches the driver."""
 
-    model_config = {"extra": "forbid", "frozen": True}
+    model_config = {"extra": "forbid", "frozen": True, "allow_inf_nan": False}
 
     workspace: Box = Field(default_factory=Box)
     max_joint_speed: float = Field(default=1.05, gt=0, description="rad/s")

@@ -82,9 +82,10 @@ class SafetyLimitError(DeviceError, ValueError):
 
 
 class DeviceConfig(BaseModel):
-    """Base of driver configs: closed, so a misspelt key is an error, not a default."""
+    """Base of driver configs: closed, so a misspelt key is an error, not a default;
+    finite, so ``inf`` cannot stand for "no limit" and NaN cannot reach a driver."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Device(ABC):

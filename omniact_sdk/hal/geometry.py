@@ -11,7 +11,7 @@ class Pose(BaseModel):
     """A tool pose in the robot base frame: position in metres and an axis-angle
     rotation vector in radians (the UR convention ``[x, y, z, rx, ry, rz]``)."""
 
-    model_config = ConfigDict(frozen=True)
+    model_config = ConfigDict(frozen=True, allow_inf_nan=False)
 
     x: float
     y: float
@@ -36,7 +36,7 @@ class Pose(BaseModel):
 class Pose2D(BaseModel):
     """A planar pose on a map: metres and radians."""
 
-    model_config = ConfigDict(frozen=True)
+    model_config = ConfigDict(frozen=True, allow_inf_nan=False)
 
     x: float
     y: float
@@ -49,7 +49,7 @@ class Pose2D(BaseModel):
 class Box(BaseModel):
     """An axis-aligned box in metres, e.g. an arm's allowed workspace."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     min: tuple[float, float, float] = Field(default=(-1.0, -1.0, -0.1))
     max: tuple[float, float, float] = Field(default=(1.0, 1.0, 1.2))

@@ -12,6 +12,7 @@ replaced or modified.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import sqlite3
 import threading
@@ -54,6 +55,7 @@ MIGRATIONS: tuple[tuple[str, ...], ...] = (
     ),
 )
 SCHEMA_VERSION = len(MIGRATIONS)
+log = logging.getLogger("omniact.memory")
 
 
 class SQLiteStore:
@@ -103,6 +105,11 @@ class SQLiteStore:
         return (f"memory store {self.path} cannot be used: {why}. The file was left untouched; "
                 "move it away (or restore a backup) or set [memory] options.path to another file.")
 
+    def _access_msg(self, exc: BaseException) -> str:
+        return (f"cannot open memory store {self.path}: {exc}. The file was not judged corrupt and was left "
+                f"untouched: check that {self.path.parent} is writable by this user (SQLite's WAL mode keeps "
+                f"{self.path.name}-wal and {self.path.name}-shm beside it) and that no other process holds it")
+
     def _open(self, synchronous: str, check_integrity: bool, target: int) -> None:
         c = self._conn
         try:
@@ -113,6 +120,8 @@ class SQLiteStore:
                 result = c.execute("PRAGMA quick_check").fetchone()[0]
                 if result != "ok":
                     raise MemoryStoreCorruptError(self._corrupt_msg(f"integrity check failed ({result})"))
+        except sqlite3.OperationalError as exc:  # cannot open or lock: the file may well be healthy
+            raise MemoryStoreError(self._access_msg(exc)) from None
         except sqlite3.DatabaseError as exc:
             raise MemoryStoreCorruptError(self._corrupt_msg(str(exc))) from None
         if tables and app_id != APPLICATION_ID:
@@ -128,7 +137,7 @@ class SQLiteStore:
             c.execute(f"PRAGMA synchronous={synchronous}")
             c.execute("PRAGMA foreign_keys=ON")
         except sqlite3.DatabaseError as exc:
-            raise MemoryStoreError(f"cannot configure memory store {self.path}: {exc}") from None
+            raise MemoryStoreError(self._access_msg(exc)) from None
         if str(mode).lower() != "wal":
             raise MemoryStoreError(f"memory store {self.path}: the file system does not support WAL "
                                    f"(journal_mode stayed {mode}); put the file on a local disk")
@@ -138,6 +147,10 @@ class SQLiteStore:
         for version in range(current, target):
             try:
                 with self.transaction():
+                    # Another process may have migrated since we read the version: the
+                    # write lock of this transaction makes this second reading the truth.
+                    if self._conn.execute("PRAGMA user_version").fetchone()[0] > version:
+                        continue
                     for statement in MIGRATIONS[version]:
                         self._conn.execute(statement)
                     if version == 0:
@@ -230,10 +243,21 @@ class SQLiteStore:
 
     _EVENT_COLS = "id, ts, kind, topic, text, brief, tokens, brief_tokens, payload"
 
-    @staticmethod
-    def _event(row: tuple[Any, ...]) -> EventRecord:
+    def _json(self, text: Any, table: str, row_id: Any, column: str) -> Any:
+        """A JSON column's value; one that does not parse is read as empty, with a warning
+        naming the file and row, so one bad row cannot stop every later run."""
+        try:
+            value = json.loads(text)
+        except (TypeError, ValueError, RecursionError) as exc:
+            log.warning("memory store %s: %s row %s: %s is not JSON (%s); read as empty. Fix or delete "
+                        "the row (sqlite3 %s \"DELETE FROM %s WHERE id = %s\")", self.path, table, row_id,
+                        column, exc, self.path, table, row_id)
+            return {}
+        return value if isinstance(value, dict) else {}
+
+    def _event(self, row: tuple[Any, ...]) -> EventRecord:
         return EventRecord(id=row[0], timestamp=row[1], kind=row[2], topic=row[3], text=row[4], brief=row[5],
-                           tokens=row[6], brief_tokens=row[7], payload=json.loads(row[8]))
+                           tokens=row[6], brief_tokens=row[7], payload=self._json(row[8], "events", row[0], "payload"))
 
     def events(self, *, after_id: int = 0, limit: Optional[int] = None) -> list[EventRecord]:
         sql = f"SELECT {self._EVENT_COLS} FROM events WHERE id > ? ORDER BY id"
@@ -251,7 +275,7 @@ class SQLiteStore:
         rows = self._rows("SELECT id, created_at, start_event, end_event, start_ts, end_ts, trigger, topic, "
                           "summary, text, tokens FROM summaries WHERE id > ? ORDER BY id", (after_id,))
         return [SummaryRecord(id=r[0], created_at=r[1], start_event=r[2], end_event=r[3], start_ts=r[4],
-                              end_ts=r[5], trigger=r[6], topic=r[7], summary=json.loads(r[8]), text=r[9],
+                              end_ts=r[5], trigger=r[6], topic=r[7], summary=self._json(r[8], "summaries", r[0], "summary"), text=r[9],
                               tokens=r[10]) for r in rows]
 
     def reflections(self, *, active_only: bool = True) -> list[ReflectionRecord]:
@@ -262,7 +286,8 @@ class SQLiteStore:
         rows = self._rows(sql + " ORDER BY id")
         return [ReflectionRecord(id=r[0], created_at=r[1], kind=ReflectionKind(r[2]),
                                  category=Category(r[3]) if r[3] else None, content=r[4], scope=r[5],
-                                 source=r[6], source_event=r[7], data=json.loads(r[8]), expires_at=r[9],
+                                 source=r[6], source_event=r[7], data=self._json(r[8], "reflections", r[0], "data"),
+                                 expires_at=r[9],
                                  active=bool(r[10]), text=r[11], tokens=r[12], last_seen=r[13],
                                  supersedes=r[14]) for r in rows]
 
