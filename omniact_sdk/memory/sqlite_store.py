@@ -92,12 +92,14 @@ class SQLiteStore:
         # to them, but a WAL/journal file next to them would be created).
         try:
             size = self.path.stat().st_size
+            if size == 0:
+                return
+            with open(self.path, "rb") as fh:
+                head = fh.read(len(_HEADER))
         except FileNotFoundError:
             return
-        if size == 0:
-            return
-        with open(self.path, "rb") as fh:
-            head = fh.read(len(_HEADER))
+        except OSError as exc:
+            raise MemoryStoreError(self._access_msg(exc)) from None
         if head != _HEADER:
             raise MemoryStoreCorruptError(self._corrupt_msg("it is not an SQLite database"))
 
