@@ -219,3 +219,48 @@ def test_a_closed_pipe_ends_quietly(probe_site: Path) -> None:
         os.close(write_end)
     assert proc.returncode == 0, proc.stderr
     assert "BrokenPipeError" not in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_a_run_whose_physical_call_the_monitor_could_not_watch_does_not_end_done() -> None:
+    from types import SimpleNamespace
+
+    from omniact_sdk.agent import Agent
+    from omniact_sdk.engine import Executor
+    from omniact_sdk.hal import Arm
+    from omniact_sdk.monitors.base import Monitor
+    from omniact_sdk.planners.scripted import ScriptedPlanner
+    from omniact_sdk.testing.mock_hal import MockArm, MockArmConfig, MockCamera, MockCameraConfig
+
+    class Reach(Skill):
+        """Move the arm."""
+
+        name = "reach"
+        action_type = ActionType.ACT
+        domain = Domain.PHYSICAL
+        requires = (Arm,)
+
+        def execute(self, params: Any, ctx: Any) -> SkillResult:
+            ctx.device("arm", MockArm).move_joints([0.5, 0, 0, 0, 0, 0])
+            return SkillResult.success("reached")
+
+    class NoOpenCV(Monitor):
+        name = "fast"
+
+        def begin(self, task: Any, before: Any) -> Any:
+            raise ImportError("cv2 is not installed")
+
+        def verify(self, *args: Any) -> Any:
+            raise AssertionError("not reached")
+
+    devices = {"arm": MockArm(MockArmConfig(), name="arm"), "cam": MockCamera(MockCameraConfig(), name="cam")}
+    for d in devices.values():
+        d.configure()
+        d.activate()
+    reg = SkillRegistry()
+    reg.register(Reach())
+    runtime = SimpleNamespace(registry=reg, world_names=lambda: {})
+    with Executor(devices, monitor=NoOpenCV()) as ex:
+        result = Agent(runtime, ScriptedPlanner([{"action": "reach", "parameters": {}}]), ex).handle("reach")  # type: ignore[arg-type]
+    assert result.history[0].outcomes[0].result.code.value == "UNAVAILABLE"
+    assert result.outcome == "failed" and "reach: UNAVAILABLE" in (result.error or "")
+    assert devices["arm"].commands == []
