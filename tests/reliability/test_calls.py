@@ -86,6 +86,25 @@ class Stuck(Skill):
         return SkillResult.success("released")
 
 
+class LeftBehind(Skill):
+    """Physical: ignores its token and, for 3 s, keeps trying to move the arm."""
+
+    name = "left_behind"
+    action_type = ActionType.ACT
+    domain = Domain.PHYSICAL
+
+    def execute(self, params: Any, ctx: SkillContext) -> SkillResult:
+        arm = ctx.device("arm", MockArm)
+        end = time.monotonic() + 3.0
+        while time.monotonic() < end:
+            try:
+                arm.move_joints([1.0, 0, 0, 0, 0, 0], wait=False)
+            except Exception:
+                pass  # refused while deactivated, or for good once reported
+            time.sleep(0.05)
+        return SkillResult.success("gave up")
+
+
 def _registry(*skills: Skill) -> SkillRegistry:
     reg = SkillRegistry()
     for s in skills:
@@ -108,10 +127,10 @@ def _ok_server(raw_server: Callable[..., RawServer]) -> RawServer:
 def test_a_timed_out_http_call_never_posts_afterwards(raw_server: Callable[..., RawServer]) -> None:
     server = _ok_server(raw_server)
     reg = _registry(LatePost())
-    with Executor(config=ExecutorSettings(call_timeout_s=0.3)) as ex:
-        out = ex.execute(_step(reg, ("late_post", {"url": server.url, "delay": 0.8}))).outcomes[0]
+    with Executor(config=ExecutorSettings(call_timeout_s=0.2)) as ex:
+        out = ex.execute(_step(reg, ("late_post", {"url": server.url, "delay": 1.5}))).outcomes[0]
         assert out.result.code is ResultCode.TIMEOUT
-        time.sleep(1.5)  # the skill wakes up and tries
+        time.sleep(2.0)  # the skill wakes up and tries
     assert server.requests == []
 
 
@@ -120,10 +139,10 @@ def test_a_timed_out_call_never_commands_a_device_afterwards() -> None:
     arm.configure()
     arm.activate()
     reg = _registry(LateMove())
-    with Executor({"arm": arm}, config=ExecutorSettings(call_timeout_s=0.3)) as ex:
-        out = ex.execute(_step(reg, ("late_move", {"delay": 0.8}))).outcomes[0]
+    with Executor({"arm": arm}, config=ExecutorSettings(call_timeout_s=0.2)) as ex:
+        out = ex.execute(_step(reg, ("late_move", {"delay": 1.5}))).outcomes[0]
         assert out.result.code is ResultCode.TIMEOUT
-        time.sleep(1.5)
+        time.sleep(2.0)
     assert arm.commands == []
 
 
@@ -131,12 +150,28 @@ def test_a_call_that_cannot_be_cancelled_runs_isolated_and_is_killed(tmp_path: P
     target = tmp_path / "acted.txt"
     reg = _registry(LateFile())
     with Executor(config=ExecutorSettings(call_timeout_s=0.5)) as ex:
-        out = ex.execute(_step(reg, ("late_file", {"delay": 1.5, "path": str(target)}))).outcomes[0]
+        out = ex.execute(_step(reg, ("late_file", {"delay": 2.0, "path": str(target)}))).outcomes[0]
         assert out.result.code is ResultCode.TIMEOUT and "killed" in out.result.message
+    with Executor(config=ExecutorSettings(call_timeout_s=30)) as ex:  # isolated, and it finishes: its result
         ok = ex.execute(_step(reg, ("late_file", {"delay": 0.0, "path": str(tmp_path / "fast.txt")}))).outcomes[0]
     time.sleep(2.0)
     assert not target.exists()
     assert ok.result.code is ResultCode.OK and (tmp_path / "fast.txt").read_text() == "acted"
+
+
+def test_a_physical_skill_left_behind_cannot_move_the_reactivated_arm() -> None:
+    arm = MockArm(MockArmConfig(), name="arm")
+    arm.configure()
+    arm.activate()
+    reg = _registry(LeftBehind())
+    with Executor({"arm": arm}, config=ExecutorSettings(call_timeout_s=0.2, halt_grace_s=0.2)) as ex:
+        out = ex.execute(_step(reg, ("left_behind", {}))).outcomes[0]
+        assert out.result.code is ResultCode.TIMEOUT  # halted at its limit
+        assert "did not return" in out.result.data["skill_message"]  # and left behind
+        assert arm.is_active  # ready for the next call at once
+        moves = len(arm.commands)
+        time.sleep(1.0)  # the thread left behind keeps trying
+        assert len(arm.commands) == moves
 
 
 def test_hung_calls_do_not_starve_other_skills() -> None:
