@@ -47,10 +47,16 @@ class SignalStop:
         self.signum = signum
         name = signal.Signals(signum).name
         log.warning("%s received: emergency stop, finishing the run record", name)
+        # Not here: the handler runs between two bytecodes of the main thread, which may
+        # hold a lock the stop needs (the executor's); a thread of its own never deadlocks.
+        threading.Thread(target=self._stop_now, args=(f"{name} received",), name="omniact-signal-stop",
+                         daemon=True).start()
+
+    def _stop_now(self, reason: str) -> None:
         try:
-            self._stop(f"{name} received")
+            self._stop(reason)
         except Exception:  # the stop must not be lost to a device error
-            log.exception("emergency stop on %s failed", name)
+            log.exception("emergency stop (%s) failed", reason)
 
 
 @contextmanager
