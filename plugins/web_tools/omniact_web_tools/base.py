@@ -130,7 +130,8 @@ class WebTool(Skill):
         raise NotImplementedError
 
     def result_message(self, result: Any) -> str:
-        """One line for the planner and the user."""
+        """What a person would say about the result: one or two sentences, whole
+        titles, no field names (it is also the result's ``answer``)."""
         return "ok"
 
     def providers(self) -> dict[str, Callable[[Any, ToolEnv], BaseModel]]:
@@ -156,8 +157,10 @@ class WebTool(Skill):
             env = ToolEnv(self.name, provider, general, own, ctx, time.monotonic())
             result = self.providers()[provider](params, env)
             result = self.Result.model_validate(result)
-            return SkillResult(code=ResultCode.OK, message=self.result_message(result),
-                               data={"provider": provider, **result.model_dump(mode="json")})
+            message = self.result_message(result)
+            data = {"provider": provider, **result.model_dump(mode="json")}
+            data.setdefault("answer", message)  # what a spoken report says (see spoken.py)
+            return SkillResult(code=ResultCode.OK, message=message, data=data)
         except SkillFailure as exc:
             return SkillResult(code=exc.code, message=f"{self.name}: {exc.message}",
                                data={"provider": provider, **exc.data})

@@ -1,25 +1,33 @@
-"""RSS 2.0, RSS 1.0 (RDF) and Atom feeds to a list of headlines.
+"""RSS 2.0, RSS 1.0 (RDF), Atom (and the odd broken feed) to a list of headlines,
+through ``feedparser``, made safe by ``defusedxml``.
 
-Documents with a DOCTYPE are refused: entity declarations are how XML bombs and
-external-entity tricks start, and no real feed needs one.
+* Safety: the document is first read by defusedxml, which refuses entity
+  declarations and external references (XML bombs, XXE); a DOCTYPE without them
+  (old Netscape RSS 0.91) is fine. feedparser gets the bytes in a BytesIO, so it
+  never fetches anything itself.
+* Tolerance: feedparser reads what the standards allow and much they do not
+  (wrong encodings, unclosed tags); a feed it cannot make sense of is a FeedError.
+* Meaning: relative links resolve against ``xml:base`` and the feed's own URL;
+  ``type="html"`` titles and summaries become plain text; an entry with only
+  ``rel="self"`` (or only an ``id`` URL) still gets a link; every date is
+  ISO 8601 in UTC.
 """
 
 from __future__ import annotations
 
+import calendar
+import io
 import re
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from email.utils import parsedate_to_datetime
+from datetime import datetime, timezone
 from html import unescape
-from typing import Optional
+from typing import Any, Optional
+from urllib.parse import urljoin
 
 __all__ = ["FeedError", "Headline", "parse_feed"]
 
-_ATOM = "{http://www.w3.org/2005/Atom}"
-_RSS1 = "{http://purl.org/rss/1.0/}"
-_RDF = "{http://www.w3.org/1999/02/22-rdf-syntax-ns#}"
-_DC = "{http://purl.org/dc/elements/1.1/}"
 _TAG = re.compile(r"<[^>]+>")
+_SUMMARY_CHARS = 300
 
 
 class FeedError(ValueError):
@@ -30,61 +38,83 @@ class FeedError(ValueError):
 class Headline:
     title: str
     link: Optional[str]
-    published: Optional[str]
+    published: Optional[str]  # ISO 8601, UTC
     summary: Optional[str]
 
 
-def _text(el: Optional[ET.Element]) -> str:
-    return "".join(el.itertext()).strip() if el is not None else ""
+def _refuse_entities(data: bytes) -> None:
+    import defusedxml.ElementTree as SafeET
+    from defusedxml import DefusedXmlException
+
+    try:
+        SafeET.fromstring(data, forbid_dtd=False, forbid_entities=True, forbid_external=True)
+    except DefusedXmlException as exc:
+        raise FeedError(f"feeds with entity declarations or external references are refused ({exc})") from None
+    except SafeET.ParseError:
+        # Not well-formed: feedparser's loose parser may still read it, and it expands
+        # no declared entities; a declaration is still refused here.
+        if re.search(rb"<!ENTITY", data, re.IGNORECASE):
+            raise FeedError("feeds with entity declarations are refused") from None
 
 
-def _plain(html: str, limit: int = 300) -> Optional[str]:
-    text = " ".join(unescape(_TAG.sub(" ", html)).split())
+def _plain(value: str, kind: str = "text/html") -> str:
+    """Text a listener can hear: markup removed for HTML content, entities decoded."""
+    if "html" in kind:
+        value = unescape(_TAG.sub(" ", value))
+    return " ".join(value.split())
+
+
+def _short(text: str, limit: int = _SUMMARY_CHARS) -> Optional[str]:
     if not text:
         return None
-    return text if len(text) <= limit else text[: limit - 1].rstrip() + "…"
+    if len(text) <= limit:
+        return text
+    return text[: limit - 1].rsplit(" ", 1)[0] + "…"
 
 
-def _date(value: str) -> Optional[str]:
-    value = value.strip()
-    if not value:
-        return None
-    try:
-        return parsedate_to_datetime(value).isoformat()  # RFC 822, as RSS uses
-    except (TypeError, ValueError, IndexError):
-        return value  # Atom's RFC 3339 is already ISO
+def _date(entry: Any) -> Optional[str]:
+    for key in ("published_parsed", "updated_parsed", "created_parsed"):
+        parsed = entry.get(key)
+        if parsed:  # a UTC struct_time
+            return datetime.fromtimestamp(calendar.timegm(parsed), tz=timezone.utc).isoformat()
+    return None
 
 
-def parse_feed(data: bytes) -> tuple[str, list[Headline]]:
-    """The feed's title and its items, in document order."""
-    head = data[:2048].lower()
-    if b"<!doctype" in head or b"<!entity" in data.lower():
-        raise FeedError("feeds with a DOCTYPE or entity declarations are refused")
-    try:
-        root = ET.fromstring(data)
-    except ET.ParseError as exc:
-        raise FeedError(f"not well-formed XML ({exc})") from None
-    if root.tag == "rss":
-        channel = root.find("channel")
-        if channel is None:
-            raise FeedError("RSS without a <channel>")
-        items = [Headline(_text(i.find("title")), _text(i.find("link")) or None,
-                          _date(_text(i.find("pubDate")) or _text(i.find(f"{_DC}date"))),
-                          _plain(_text(i.find("description"))))
-                 for i in channel.findall("item")]
-        return _text(channel.find("title")), items
-    if root.tag == f"{_ATOM}feed":
-        items = []
-        for e in root.findall(f"{_ATOM}entry"):
-            links = e.findall(f"{_ATOM}link")
-            link = next((l.get("href") for l in links if l.get("rel", "alternate") == "alternate"), None)
-            items.append(Headline(_text(e.find(f"{_ATOM}title")), link,
-                                  _date(_text(e.find(f"{_ATOM}published")) or _text(e.find(f"{_ATOM}updated"))),
-                                  _plain(_text(e.find(f"{_ATOM}summary")) or _text(e.find(f"{_ATOM}content")))))
-        return _text(root.find(f"{_ATOM}title")), items
-    if root.tag == f"{_RDF}RDF":
-        items = [Headline(_text(i.find(f"{_RSS1}title")), _text(i.find(f"{_RSS1}link")) or None,
-                          _date(_text(i.find(f"{_DC}date"))), _plain(_text(i.find(f"{_RSS1}description"))))
-                 for i in root.findall(f"{_RSS1}item")]
-        return _text(root.find(f"{_RSS1}channel/{_RSS1}title")), items
-    raise FeedError(f"unknown feed format (root element {root.tag!r})")
+def _link(entry: Any, base: str) -> Optional[str]:
+    links = entry.get("links") or []
+    by_rel: dict[str, str] = {}
+    for item in links:
+        href = item.get("href")
+        if href:
+            by_rel.setdefault(item.get("rel", "alternate"), href)
+    for href in (entry.get("link"), by_rel.get("alternate"), by_rel.get("self"), *by_rel.values()):
+        if href:
+            return urljoin(base, href)
+    ident = str(entry.get("id") or "")
+    return ident if ident.startswith(("http://", "https://")) else None
+
+
+def parse_feed(data: bytes, url: str = "") -> tuple[str, list[Headline]]:
+    """The feed's title and its items, in document order; ``url`` is where the
+    feed came from (the base for relative links)."""
+    import feedparser
+
+    _refuse_entities(data)
+    parsed = feedparser.parse(io.BytesIO(data), response_headers={"content-location": url} if url else None,
+                              resolve_relative_uris=True, sanitize_html=True)
+    if not parsed.get("version") and not parsed.entries:
+        reason = parsed.get("bozo_exception")
+        raise FeedError(f"not an RSS or Atom feed ({reason})" if reason else "not an RSS or Atom feed")
+    feed = parsed.feed
+    title = _plain(feed.get("title", ""), feed.get("title_detail", {}).get("type", "text/plain"))
+    items = []
+    for entry in parsed.entries:
+        detail = entry.get("title_detail", {})
+        base = detail.get("base") or url
+        summary = entry.get("summary") or ""
+        kind = entry.get("summary_detail", {}).get("type", "text/html")
+        items.append(Headline(_plain(entry.get("title", ""), detail.get("type", "text/plain")), _link(entry, base),
+                              _date(entry), _short(_plain(summary, kind))))
+    if parsed.get("bozo") and not any(i.title for i in items):  # broken and nothing readable in it
+        raise FeedError(f"not a readable feed ({parsed.get('bozo_exception')})")
+    return title, items

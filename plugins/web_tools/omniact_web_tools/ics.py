@@ -1,24 +1,20 @@
-"""A small iCalendar (RFC 5545) reader: VEVENTs with their times, expanded over
-a window. Supports DATE and DATE-TIME values (UTC, TZID, floating), DTEND or
-DURATION, STATUS:CANCELLED, EXDATE and the common RRULE subset (FREQ
-DAILY/WEEKLY/MONTHLY/YEARLY with INTERVAL, COUNT, UNTIL and, for WEEKLY, BYDAY).
-Other RRULE parts (BYMONTHDAY, BYSETPOS, ...) are not expanded: such events show
-their first occurrence only.
+"""iCalendar (RFC 5545) events in a time window, through ``icalendar`` and
+``recurring-ical-events``: every RRULE/RDATE, EXDATE, RECURRENCE-ID override
+and VTIMEZONE is theirs to get right. This module only picks the occurrences
+that overlap the window, drops cancelled ones, and puts every time in the
+deployment's zone (floating times and all-day dates are taken to be in it).
 """
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from datetime import date, datetime, time, timedelta, tzinfo
-from typing import Iterator, Optional
-from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
+from typing import Any, Iterable, Optional
 
-__all__ = ["CalendarEvent", "IcsError", "events_between", "parse_ics"]
+__all__ = ["CalendarEvent", "IcsError", "events_between", "events_in"]
 
-_DAYS = {"MO": 0, "TU": 1, "WE": 2, "TH": 3, "FR": 4, "SA": 5, "SU": 6}
-_DURATION = re.compile(r"^([+-])?P(?:(\d+)W)?(?:(\d+)D)?(?:T(?:(\d+)H)?(?:(\d+)M)?(?:(\d+)S)?)?$")
-_MAX_OCCURRENCES = 2000
+#: Occurrences expanded per calendar before giving up (a window is at most 62 days).
+MAX_OCCURRENCES = 5000
 
 
 class IcsError(ValueError):
@@ -28,182 +24,83 @@ class IcsError(ValueError):
 @dataclass(frozen=True)
 class CalendarEvent:
     summary: str
-    start: datetime  # aware
-    end: datetime  # aware
+    start: datetime  # aware, in the deployment's zone
+    end: datetime  # aware, in the deployment's zone
     all_day: bool
     location: Optional[str]
 
 
-@dataclass
-class _Raw:
-    props: dict[str, tuple[dict[str, str], str]]
-    exdates: list[tuple[dict[str, str], str]]
+def _aware(value: date | datetime, tz: tzinfo) -> tuple[datetime, bool]:
+    """A DATE or DATE-TIME as an aware datetime in ``tz`` and whether it was a DATE."""
+    if not isinstance(value, datetime):
+        return datetime.combine(value, time(0), tzinfo=tz), True
+    if value.tzinfo is None:  # floating: "the same wall time wherever you are"
+        return value.replace(tzinfo=tz), False
+    return value.astimezone(tz), False
 
 
-def _unfold(text: str) -> list[str]:
-    lines: list[str] = []
-    for line in text.replace("\r\n", "\n").replace("\r", "\n").split("\n"):
-        if line[:1] in (" ", "\t") and lines:
-            lines[-1] += line[1:]
-        elif line:
-            lines.append(line)
-    return lines
-
-
-def _split(line: str) -> tuple[str, dict[str, str], str]:
-    head, sep, value = line.partition(":")
-    if not sep:
-        raise IcsError(f"line without ':' {line[:40]!r}")
-    name, *params = head.split(";")
-    pdict = {}
-    for p in params:
-        k, _, v = p.partition("=")
-        pdict[k.upper()] = v.strip('"')
-    return name.upper(), pdict, value
-
-
-def _unescape(value: str) -> str:
-    return re.sub(r"\\([\\;,nN])", lambda m: "\n" if m[1] in "nN" else m[1], value)
-
-
-def parse_ics(text: str) -> list[_Raw]:
-    """The raw VEVENTs of a calendar; IcsError if it is not one."""
-    lines = _unfold(text)
-    if not lines or lines[0].strip().upper() != "BEGIN:VCALENDAR":
-        raise IcsError("not an iCalendar file (it does not start with BEGIN:VCALENDAR)")
-    events: list[_Raw] = []
-    current: Optional[_Raw] = None
-    depth = 0  # nested components inside a VEVENT (VALARM) are skipped
-    for line in lines:
-        name, params, value = _split(line)
-        if name == "BEGIN":
-            if value.upper() == "VEVENT" and current is None:
-                current = _Raw({}, [])
-            elif current is not None:
-                depth += 1
-        elif name == "END":
-            if current is not None and depth:
-                depth -= 1
-            elif current is not None and value.upper() == "VEVENT":
-                events.append(current)
-                current = None
-        elif current is not None and not depth:
-            if name == "EXDATE":
-                current.exdates.append((params, value))
-            else:
-                current.props.setdefault(name, (params, value))
-    return events
-
-
-def _when(params: dict[str, str], value: str, default_tz: tzinfo) -> tuple[datetime, bool]:
-    """An aware datetime and whether the value was a DATE (all-day)."""
-    value = value.strip()
-    try:
-        if params.get("VALUE", "").upper() == "DATE" or re.fullmatch(r"\d{8}", value):
-            d = datetime.strptime(value[:8], "%Y%m%d")
-            return d.replace(tzinfo=default_tz), True
-        utc = value.endswith("Z")
-        dt = datetime.strptime(value.rstrip("Z")[:15], "%Y%m%dT%H%M%S")
-    except ValueError:
-        raise IcsError(f"bad date {value!r}") from None
-    if utc:
-        return dt.replace(tzinfo=ZoneInfo("UTC")), False
-    if "TZID" in params:
-        try:
-            return dt.replace(tzinfo=ZoneInfo(params["TZID"])), False
-        except (ZoneInfoNotFoundError, ValueError):
-            pass  # a Windows zone name or a custom VTIMEZONE: treat as the deployment's zone
-    return dt.replace(tzinfo=default_tz), False
-
-
-def _duration(value: str) -> timedelta:
-    m = _DURATION.match(value.strip())
-    if not m:
-        raise IcsError(f"bad duration {value!r}")
-    sign = -1 if m[1] == "-" else 1
-    w, d, h, mi, s = (int(x or 0) for x in m.groups()[1:])
-    return sign * timedelta(weeks=w, days=d, hours=h, minutes=mi, seconds=s)
-
-
-def _add_months(dt: datetime, months: int) -> Optional[datetime]:
-    y, m = divmod(dt.month - 1 + months, 12)
-    try:
-        return dt.replace(year=dt.year + y, month=m + 1)
-    except ValueError:  # Feb 30th etc.: RFC 5545 skips such instances
+def _text(component: Any, name: str) -> Optional[str]:
+    value = component.get(name)
+    if value is None:
         return None
+    text = " ".join(str(value).split())
+    return text or None
 
 
-def _occurrences(start: datetime, rule: Optional[str], default_tz: tzinfo, until_window: datetime) -> Iterator[datetime]:
-    if not rule:
-        yield start
-        return
-    parts = dict(p.partition("=")[::2] for p in rule.upper().split(";") if p)
-    freq = parts.get("FREQ", "")
-    interval = max(1, int(parts.get("INTERVAL", "1") or 1))
-    count = int(parts["COUNT"]) if parts.get("COUNT", "").isdigit() else None
-    until = None
-    if parts.get("UNTIL"):
-        until, _ = _when({}, parts["UNTIL"], default_tz)
-        if len(parts["UNTIL"]) == 8:
-            until += timedelta(days=1) - timedelta(seconds=1)
-    if freq not in ("DAILY", "WEEKLY", "MONTHLY", "YEARLY") or any(k in parts for k in ("BYMONTHDAY", "BYSETPOS")):
-        yield start
-        return
-    byday = sorted(_DAYS[d[-2:]] for d in parts.get("BYDAY", "").split(",") if d[-2:] in _DAYS)
-    emitted = 0
-    step = 0
-    while emitted < _MAX_OCCURRENCES:
-        if freq == "DAILY":
-            candidates = [start + timedelta(days=step * interval)]
-        elif freq == "WEEKLY":
-            week0 = start - timedelta(days=start.weekday()) + timedelta(weeks=step * interval)
-            days = byday or [start.weekday()]
-            candidates = [week0 + timedelta(days=d) for d in days]
-        else:
-            months = step * interval * (12 if freq == "YEARLY" else 1)
-            c = _add_months(start, months)
-            candidates = [c] if c is not None else []
-        step += 1
-        for c in candidates:
-            if c < start:
-                continue
-            if (until is not None and c > until) or (count is not None and emitted >= count) or c > until_window:
-                return
-            emitted += 1
-            yield c
+def events_in(text: str | bytes, start: datetime, end: datetime, tz: tzinfo) -> list[CalendarEvent]:
+    """Every occurrence in one calendar that overlaps ``[start, end)``; IcsError if
+    the text is not a calendar. ``start``/``end`` must be aware."""
+    import icalendar  # imported on first use: plugin discovery stays fast
+    import recurring_ical_events as recurring
 
-
-def events_between(text: str, start: datetime, end: datetime, default_tz: tzinfo) -> list[CalendarEvent]:
-    """Every occurrence that overlaps ``[start, end)``, sorted by start."""
+    raw = text.encode("utf-8") if isinstance(text, str) else text
+    if not raw.lstrip(b"\xef\xbb\xbf \r\n\t").upper().startswith(b"BEGIN:VCALENDAR"):
+        raise IcsError("not an iCalendar file (it does not start with BEGIN:VCALENDAR)")
+    try:
+        calendars = icalendar.Calendar.from_ical(raw, multiple=True)
+    except ValueError as exc:
+        raise IcsError(f"unreadable calendar ({str(exc)[:120]})") from None
     out: list[CalendarEvent] = []
-    for raw in parse_ics(text):
-        p = raw.props
-        if "DTSTART" not in p or p.get("STATUS", ({}, ""))[1].upper() == "CANCELLED":
-            continue
-        dtstart, all_day = _when(*p["DTSTART"], default_tz)
-        if "DTEND" in p:
-            length = _when(*p["DTEND"], default_tz)[0] - dtstart
-        elif "DURATION" in p:
-            length = _duration(p["DURATION"][1])
-        else:
-            length = timedelta(days=1) if all_day else timedelta(0)
-        excluded = set()
-        for params, value in raw.exdates:
-            for v in value.split(","):
-                excluded.add(_when(params, v, default_tz)[0])
-        rule = p.get("RRULE", ({}, ""))[1]
-        summary = _unescape(p.get("SUMMARY", ({}, "(no title)"))[1])
-        location = _unescape(p["LOCATION"][1]) if "LOCATION" in p else None
-        for occ in _occurrences(dtstart, rule, default_tz, end):
-            if occ in excluded:
-                continue
-            occ_end = occ + length
-            if occ < end and (occ_end > start or (length == timedelta(0) and occ >= start)):
-                out.append(CalendarEvent(summary, occ, occ_end, all_day, location))
+    for cal in calendars:
+        try:
+            # A slightly wider query: all-day and floating events are placed in the
+            # deployment's zone only below, so they are filtered exactly there.
+            occurrences = recurring.of(cal, skip_bad_series=True).between(start - timedelta(days=1),
+                                                                          end + timedelta(days=1))
+        except Exception as exc:  # the libraries raise several types for malformed rules
+            raise IcsError(f"cannot expand the calendar ({type(exc).__name__}: {str(exc)[:120]})") from None
+        for count, ev in enumerate(occurrences):
+            if count >= MAX_OCCURRENCES:
+                break
+            out.extend(_occurrence(ev, start, end, tz))
     out.sort(key=lambda e: (e.start, e.summary))
     return out
 
 
-def day_bounds(day: date, tz: tzinfo) -> tuple[datetime, datetime]:
-    start = datetime.combine(day, time(0), tzinfo=tz)
-    return start, start + timedelta(days=1)
+def _occurrence(ev: Any, start: datetime, end: datetime, tz: tzinfo) -> Iterable[CalendarEvent]:
+    if str(ev.get("STATUS", "")).upper() == "CANCELLED" or ev.get("DTSTART") is None:
+        return ()
+    begin, all_day = _aware(ev["DTSTART"].dt, tz)
+    if ev.get("DTEND") is not None:
+        finish, _ = _aware(ev["DTEND"].dt, tz)
+    elif ev.get("DURATION") is not None:
+        finish = begin + ev["DURATION"].dt
+    else:
+        finish = begin + (timedelta(days=1) if all_day else timedelta(0))
+    instant = finish <= begin
+    if not (begin < end and (finish > start or (instant and begin >= start))):
+        return ()
+    return (CalendarEvent(_text(ev, "SUMMARY") or "(no title)", begin, max(finish, begin), all_day,
+                          _text(ev, "LOCATION")),)
+
+
+def events_between(texts: str | bytes | Iterable[str | bytes], start: datetime, end: datetime,
+                   tz: tzinfo) -> list[CalendarEvent]:
+    """:func:`events_in` over one calendar or several (CalDAV returns one per event), merged and sorted."""
+    if isinstance(texts, (str, bytes)):
+        return events_in(texts, start, end, tz)
+    out: list[CalendarEvent] = []
+    for text in texts:
+        out.extend(events_in(text, start, end, tz))
+    out.sort(key=lambda e: (e.start, e.summary))
+    return out

@@ -181,7 +181,7 @@ def _delivery(r: SkillResult) -> None:
 
 def _calendar(r: SkillResult) -> None:
     got = [(e["summary"], e["start"]) for e in r.data["events"]]
-    assert got == [("Market day", "2026-12-13"), ("Stand-up", "2026-12-13T08:30+00:00"),
+    assert got == [("Market day", "2026-12-13"), ("Stand-up", "2026-12-13T09:30+01:00"),
                    ("Dentist, Dr. Weber", "2026-12-13T14:00+01:00")]
 
 
@@ -447,7 +447,7 @@ def test_news_atom_feed_and_unknown_feed(httpserver: HTTPServer, call) -> None:
     r = call("news_headlines", {"feed": "tech"}, settings)
     assert r.code is ResultCode.OK and r.data["headlines"][0] == {
         "title": "Local voice pipelines", "link": "https://tech.example.org/voice",
-        "published": "2026-12-13T05:00:00Z", "summary": "Runs offline."}
+        "published": "2026-12-13T05:00:00+00:00", "summary": "Runs offline."}
     r = call("news_headlines", {"feed": "sports"}, settings)
     assert r.code is ResultCode.NOT_FOUND and "world" in r.message
 

@@ -1,22 +1,30 @@
-"""``calendar_events(start, end)``: events in a time window, from an iCalendar
-(ICS) URL (a CalDAV server's export, Nextcloud, Google's secret address), or
-offline data."""
+"""``calendar_events(start, end)``: events in a time window, from a CalDAV
+collection (a ``calendar-query`` REPORT with a time range: Radicale, Nextcloud,
+Baïkal), an iCalendar (ICS) URL (a server's export, Google's secret address),
+or offline data. Recurrences, overrides and time zones are expanded by
+``recurring-ical-events`` (:mod:`..ics`); times are given in the deployment's zone.
+"""
 
 from __future__ import annotations
 
+import base64
 from datetime import datetime, time, timedelta, tzinfo
-from typing import Any, Callable, Optional
+from typing import Any, Callable, ClassVar, Literal, Optional
+from urllib.parse import unquote, urlsplit, urlunsplit
 
-from pydantic import Field, field_validator
+from pydantic import BaseModel, Field, field_validator
 
 from omniact_sdk.actions import ResultCode
-from omniact_sdk.errors import SkillFailure
+from omniact_sdk.errors import MissingExtraError, SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool
+from ..caldav_query import query_calendar
 from ..ics import CalendarEvent, IcsError, events_between
+from ..safe_http import redact
 from ..settings import ToolSettings
+from ..spoken import spoken_agenda
 
 MAX_SPAN = timedelta(days=62)
 _WORDS = {"now": 0, "today": 0, "tomorrow": 1, "yesterday": -1}
@@ -59,6 +67,31 @@ class Result(ResultModel):
 
 class Settings(ToolSettings):
     max_events: int = Field(default=50, ge=1, le=500)
+    username: Optional[str] = Field(default=None, min_length=1, max_length=200,
+                                    description="with the secret (api_key_env) as password: HTTP Basic auth")
+    auth: Literal["auto", "basic", "bearer"] = Field(
+        default="auto", description="auto: Basic when a username is set (or in the URL), else Bearer")
+
+
+def credentials(env: ToolEnv) -> tuple[str, dict[str, str]]:
+    """The URL to request (user info removed) and the Authorization header for it.
+
+    Basic takes ``username`` + the secret, or ``https://user:pass@host/...``;
+    Bearer takes the secret alone (a token, e.g. for a proxy in front of the server).
+    """
+    s: Settings = env.settings  # type: ignore[assignment]
+    parts = urlsplit(env.url())
+    url = urlunsplit(parts._replace(netloc=parts.netloc.rpartition("@")[2]))
+    user = s.username or (unquote(parts.username) if parts.username else None)
+    secret = env.api_key() or (unquote(parts.password) if parts.password else None)
+    mode = s.auth if s.auth != "auto" else ("basic" if user else "bearer")
+    if mode == "basic":
+        if not user or secret is None:
+            raise SkillFailure(ResultCode.UNAVAILABLE, f"settings.web_tools.{env.tool}: Basic auth needs username "
+                               "and a password in api_key_env", reason="config")
+        token = base64.b64encode(f"{user}:{secret}".encode("utf-8")).decode("ascii")
+        return url, {"Authorization": f"Basic {token}"}
+    return url, ({"Authorization": f"Bearer {secret}"} if secret else {})
 
 
 def resolve(text: Optional[str], now: datetime, tz: tzinfo) -> tuple[datetime, bool]:
@@ -108,6 +141,7 @@ class CalendarEvents(WebTool):
     Result = Result
     Settings = Settings
     service = "ics"
+    caldav_name: ClassVar[str] = "caldav"
     examples = (
         'what does my schedule look like today|start=today',
         'how busy am I tomorrow|start=tomorrow',
@@ -129,36 +163,72 @@ class CalendarEvents(WebTool):
         "(show|list|read) [my] (events|appointments) (on|for) {start}",
     )
 
+    def providers(self) -> dict[str, Callable[[Any, ToolEnv], BaseModel]]:
+        return {**super().providers(), self.caldav_name: self.caldav}
+
     def online(self, params: Params, env: ToolEnv) -> Result:
-        s: Settings = env.settings  # type: ignore[assignment]
+        """GET an ICS export and expand it over the window."""
         tz = env.tz()
         start, end = window(params, env.now(), tz)
-        key = env.api_key()
-        headers = {"Accept": "text/calendar, */*;q=0.5"}
-        if key:
-            headers["Authorization"] = f"Bearer {key}"
-        resp = env.http().get(env.url(), headers=headers)
+        url, headers = credentials(env)
+        resp = env.http().get(url, headers={"Accept": "text/calendar, */*;q=0.5", **headers})
         try:
-            found = events_between(resp.text(), start, end, tz)
+            found = events_between(resp.body, start, end, tz)
         except IcsError as exc:
             raise SkillFailure(ResultCode.FAILED, f"{resp.url} is not a usable calendar: {exc}", reason="bad_body") from None
-        return Result(start=start.isoformat(timespec="minutes"), end=end.isoformat(timespec="minutes"),
-                      events=[_event(e) for e in found[: s.max_events]])
+        return _result(env, start, end, found)
 
-    def offline(self, params: Params, env: ToolEnv) -> Result:
-        s: Settings = env.settings  # type: ignore[assignment]
+    def caldav(self, params: Params, env: ToolEnv) -> Result:
+        """A calendar-query REPORT for the window, then the same expansion as for ICS."""
         tz = env.tz()
         start, end = window(params, env.now(), tz)
-        found = offline_events(env.data("calendar"), start, end, tz)
-        return Result(start=start.isoformat(timespec="minutes"), end=end.isoformat(timespec="minutes"),
-                      events=[_event(e) for e in found[: s.max_events]])
+        url, headers = credentials(env)
+        objects = caldav_objects(env, url, start, end, headers)
+        found: list[CalendarEvent] = []
+        unreadable: list[str] = []
+        for href, body in objects:
+            try:
+                found.extend(events_between(body, start, end, tz))
+            except IcsError as exc:
+                unreadable.append(f"{href}: {exc}")
+        found.sort(key=lambda e: (e.start, e.summary))
+        result = _result(env, start, end, found)
+        if unreadable:  # a partial answer is not an OK: say what is missing, keep what was read
+            raise SkillFailure(ResultCode.FAILED, f"{len(unreadable)} of {len(objects)} calendar entries could not "
+                               f"be read ({unreadable[0]}); {self.result_message(result)}", reason="partial",
+                               unreadable=unreadable[:10], **result.model_dump(mode="json"))
+        return result
+
+    def offline(self, params: Params, env: ToolEnv) -> Result:
+        tz = env.tz()
+        start, end = window(params, env.now(), tz)
+        return _result(env, start, end, offline_events(env.data("calendar"), start, end, tz))
 
     def result_message(self, result: Result) -> str:
-        if not result.events:
-            return f"no events between {result.start} and {result.end}"
-        listed = "; ".join(f"{e.start[11:16] or e.start} {e.summary}" if not e.all_day else f"{e.start} {e.summary}"
-                           for e in result.events[:8])
-        return f"{len(result.events)} event(s): {listed}"
+        return spoken_agenda(result)
+
+
+def _result(env: ToolEnv, start: datetime, end: datetime, found: list[CalendarEvent]) -> Result:
+    s: Settings = env.settings  # type: ignore[assignment]
+    return Result(start=start.isoformat(timespec="minutes"), end=end.isoformat(timespec="minutes"),
+                  events=[_event(e) for e in found[: s.max_events]])
+
+
+def caldav_objects(env: ToolEnv, url: str, start: datetime, end: datetime,
+                   headers: dict[str, str]) -> list[tuple[str, bytes]]:
+    """(href, iCalendar body) of each object the server matched; its errors as results."""
+    try:
+        import caldav  # noqa: F401  (the optional extra; query_calendar uses it)
+    except ImportError:
+        raise SkillFailure(ResultCode.UNAVAILABLE, str(MissingExtraError("caldav", "omniact-web-tools", "caldav")),
+                           reason="config") from None
+    try:
+        return query_calendar(env.http(), url, start, end, headers)
+    except SkillFailure:
+        raise
+    except Exception as exc:  # caldav's own errors: a reply it could not use
+        raise SkillFailure(ResultCode.FAILED, f"{redact(url)} did not answer the CalDAV calendar-query usably "
+                           f"({type(exc).__name__}: {str(exc)[:160]})", reason="bad_body") from None
 
 
 def offline_events(data: dict[str, Any], start: datetime, end: datetime, tz: tzinfo) -> list[CalendarEvent]:

@@ -4,6 +4,7 @@ data."""
 
 from __future__ import annotations
 
+import re
 from typing import Any, Callable, Optional, Union
 
 from pydantic import Field
@@ -32,7 +33,22 @@ class Place(ResultModel):
 
 class Result(ResultModel):
     query: str
+    searched: str  # the text the service matched (the query without a leading "the", ...)
     places: list[Place]
+
+
+_DETERMINER = re.compile(r"^(?:the|a|an|this|that|my|our|your)\s+", re.IGNORECASE)
+
+
+def search_forms(query: str) -> list[str]:
+    """What to send, in order: the query without leading determiners and without
+    trailing punctuation ("the Eiffel Tower?" -> "Eiffel Tower"), then the query as
+    given, for names that start with one ("The Hague")."""
+    given = " ".join(query.split()).strip(" ?!.,;:")
+    bare = given
+    while _DETERMINER.match(bare):
+        bare = _DETERMINER.sub("", bare, count=1)
+    return list(dict.fromkeys(f for f in (bare, given) if f))
 
 
 class Settings(ToolSettings):
@@ -75,18 +91,27 @@ class Geocode(WebTool):
 
     def online(self, params: Params, env: ToolEnv) -> Result:
         s: Settings = env.settings  # type: ignore[assignment]
-        resp = env.http().get(f"{env.url()}/search", params={
-            "q": params.query, "format": "jsonv2", "limit": s.max_results, "accept-language": s.language})
-        hits = parse_wire(list[_Hit], resp.json(), "Nominatim")
+        forms = search_forms(params.query)
+        if not forms:
+            raise SkillFailure(ResultCode.INVALID, "the place to look up is empty", reason="no_location")
+        http = env.http()
+        hits: list[_Hit] = []
+        for searched in forms:  # Nominatim matches every word: "the eiffel tower" finds nothing
+            resp = http.get(f"{env.url()}/search", params={
+                "q": searched, "format": "jsonv2", "limit": s.max_results, "accept-language": s.language})
+            hits = parse_wire(list[_Hit], resp.json(), "Nominatim")
+            if hits:
+                break
         if not hits:
-            raise SkillFailure(ResultCode.NOT_FOUND, f"Nominatim found no place for {params.query!r}", reason="not_found")
+            raise SkillFailure(ResultCode.NOT_FOUND, f"Nominatim found no place for {params.query!r} "
+                               f"(searched: {' | '.join(forms)})", reason="not_found")
         try:
             places = [Place(name=h.name or h.display_name.split(",")[0], display_name=h.display_name,
                             latitude=float(h.lat), longitude=float(h.lon), kind=h.addresstype or h.type) for h in hits]
         except ValueError:
             raise SkillFailure(ResultCode.FAILED, "Nominatim sent coordinates that are not numbers",
                             reason="schema_mismatch") from None
-        return Result(query=params.query, places=places)
+        return Result(query=params.query, searched=searched, places=places)
 
     def offline(self, params: Params, env: ToolEnv) -> Result:
         places = {p["name"]: p for p in env.data("places")["places"]}
@@ -95,12 +120,12 @@ class Geocode(WebTool):
             raise not_found("place", params.query, places)
         p = places[key]
         display = ", ".join(dict.fromkeys(x for x in (p["name"], p.get("admin"), p.get("country")) if x))
-        return Result(query=params.query, places=[Place(name=p["name"], display_name=display, latitude=p["latitude"],
+        return Result(query=params.query, searched=params.query, places=[Place(name=p["name"], display_name=display, latitude=p["latitude"],
                                                         longitude=p["longitude"], kind=p.get("kind"))])
 
     def result_message(self, result: Result) -> str:
         top = result.places[0]
-        return f"{top.display_name}: {top.latitude:.5f}, {top.longitude:.5f}"
+        return (f"{top.display_name} is at latitude {top.latitude:.4f}, longitude {top.longitude:.4f}.")
 
 
 @hookimpl

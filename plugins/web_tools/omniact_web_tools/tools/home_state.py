@@ -60,9 +60,13 @@ def _pick(states: list[_State], wanted: str) -> _State:
 
 
 def _check_available(result: Result) -> Result:
-    if result.state in ("unavailable", "unknown"):
-        raise SkillFailure(ResultCode.UNAVAILABLE, f"{result.entity_id} is {result.state} (device offline?)",
-                        reason="entity_unavailable", entity_id=result.entity_id, state=result.state)
+    # Only "unavailable" means the device cannot be reached. "unknown" is Home
+    # Assistant's normal state for an entity with no value yet (a button never
+    # pressed, a sensor before its first reading): an answer, not an outage.
+    if result.state == "unavailable":
+        raise SkillFailure(ResultCode.UNAVAILABLE, f"{result.friendly_name or result.entity_id} is unavailable "
+                           "(Home Assistant cannot reach the device)", reason="entity_unavailable",
+                           entity_id=result.entity_id, state=result.state)
     return result
 
 
@@ -112,8 +116,13 @@ class HomeState(WebTool):
         return _check_available(_result(_pick(states, params.entity_id.strip())))
 
     def result_message(self, result: Result) -> str:
-        name = result.friendly_name or result.entity_id
-        return f"{name} ({result.entity_id}) is {result.state}" + (f" {result.unit}" if result.unit else "")
+        name = result.friendly_name or result.entity_id.split(".", 1)[-1].replace("_", " ")
+        name = name[0].upper() + name[1:]
+        if result.state == "unknown":
+            return f"{name} has no state yet."
+        if result.unit:
+            return f"{name} is at {result.state} {result.unit}."
+        return f"{name} is {result.state.replace('_', ' ')}."
 
 
 @hookimpl

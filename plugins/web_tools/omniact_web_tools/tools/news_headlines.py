@@ -19,6 +19,7 @@ from ..base import ResultModel, ToolEnv, WebTool
 from ..feeds import FeedError, parse_feed
 from ..offline import best_match, not_found
 from ..settings import ToolSettings, UrlStr
+from ..spoken import join_whole
 
 
 class Params(SkillParams):
@@ -90,10 +91,13 @@ class NewsHeadlines(WebTool):
         name = _choose(params.feed, list(s.feeds), s.default_feed)
         resp = env.http().get(s.feeds[name], headers={"Accept": "application/rss+xml, application/atom+xml, application/xml;q=0.9, */*;q=0.5"})
         try:
-            title, items = parse_feed(resp.body)
+            title, items = parse_feed(resp.body, s.feeds[name])
         except FeedError as exc:
             raise SkillFailure(ResultCode.FAILED, f"{resp.url} is not a usable feed: {exc}", reason="bad_body") from None
         heads = [Headline(title=h.title, link=h.link, published=h.published, summary=h.summary) for h in items if h.title]
+        if not heads:  # a feed that answered with nothing to read is not an OK
+            raise SkillFailure(ResultCode.NOT_FOUND, f"the {name} feed ({resp.url}) has no headlines right now",
+                               reason="empty_feed", feed=name)
         return Result(feed=name, title=title or name, headlines=heads[: s.max_items])
 
     def offline(self, params: Params, env: ToolEnv) -> Result:
@@ -105,8 +109,9 @@ class NewsHeadlines(WebTool):
 
     def result_message(self, result: Result) -> str:
         if not result.headlines:
-            return f"no headlines in {result.feed}"
-        return f"{result.title}: " + "; ".join(h.title for h in result.headlines[:5])
+            return f"There are no headlines in {result.title}."
+        titles = [h.title.rstrip(".") for h in result.headlines[:5]]
+        return join_whole(titles, lead=f"The latest from {result.title}: ", sep="; ") + "."
 
 
 @hookimpl

@@ -11,12 +11,15 @@ from urllib.parse import urlsplit
 
 from pydantic import Field
 
+from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
 from ..offline import tokens
 from ..settings import ToolSettings
+from ..spoken import BUDGET, sentences_within
 
 
 class Params(SkillParams):
@@ -37,6 +40,7 @@ class Result(ResultModel):
     site: Optional[str]
     hits: list[Hit]
     answers: list[str]
+    unresponsive_engines: list[str] = []  # engines that failed while others answered
 
 
 class Settings(ToolSettings):
@@ -59,6 +63,17 @@ class _SearxAnswer(WireModel):
 class _SearxResponse(WireModel):
     results: list[_SearxHit]
     answers: list[Union[str, _SearxAnswer]] = []
+    # SearXNG: [["google", "timeout"], ...]; older searx: engine names.
+    unresponsive_engines: list[Union[str, list[Any]]] = []
+
+    def failed_engines(self) -> list[str]:
+        out = []
+        for entry in self.unresponsive_engines:
+            if isinstance(entry, str):
+                out.append(entry)
+            elif entry:
+                out.append(" ".join(str(x) for x in entry[:2]))
+        return out
 
 
 def site_of(url: Optional[str]) -> Optional[str]:
@@ -117,8 +132,13 @@ class WebSearch(WebTool):
         wire = parse_wire(_SearxResponse, resp.json(), "SearXNG")
         hits = [Hit(title=h.title, url=h.url, snippet=(h.content or "")[:500], source=h.engine or "searxng")
                 for h in wire.results if _on_site(h.url, site)]
-        answers = [a if isinstance(a, str) else a.answer for a in wire.answers]
-        return Result(query=params.query, site=site, hits=hits[: s.max_results], answers=[a for a in answers if a])
+        answers = [a for a in (a if isinstance(a, str) else a.answer for a in wire.answers) if a]
+        failed = wire.failed_engines()
+        if not hits and not answers and failed:  # nothing found because nothing could search
+            raise SkillFailure(ResultCode.UNAVAILABLE, f"every search engine failed ({', '.join(failed[:5])})",
+                               reason="engines_failed", unresponsive_engines=failed)
+        return _checked(Result(query=params.query, site=site, hits=hits[: s.max_results], answers=answers,
+                               unresponsive_engines=failed))
 
     def offline(self, params: Params, env: ToolEnv) -> Result:
         s: Settings = env.settings  # type: ignore[assignment]
@@ -133,13 +153,25 @@ class WebSearch(WebTool):
             if score > 0:
                 scored.append((-score, order, hit))
         scored.sort(key=lambda item: (item[0], item[1]))
-        return Result(query=params.query, site=site, hits=[h for _, _, h in scored[: s.max_results]], answers=[])
+        return _checked(Result(query=params.query, site=site, hits=[h for _, _, h in scored[: s.max_results]],
+                               answers=[]))
 
     def result_message(self, result: Result) -> str:
-        if not result.hits:
-            return f"no results for {result.query!r}"
+        if result.answers:
+            return sentences_within(result.answers[0])
         top = result.hits[0]
-        return f"{len(result.hits)} result(s) for {result.query!r}; top: {top.title}: {top.snippet[:160]}"
+        lead = f"The top result is {top.title}"
+        snippet = sentences_within(top.snippet, max(60, BUDGET - len(lead) - 2))
+        return f"{lead}: {snippet}" if snippet else f"{lead}."
+
+
+def _checked(result: Result) -> Result:
+    """An empty search is NOT_FOUND, not an OK with nothing in it."""
+    if not result.hits and not result.answers:
+        where = f" on {result.site}" if result.site else ""
+        raise SkillFailure(ResultCode.NOT_FOUND, f"no results for {result.query!r}{where}", reason="no_results",
+                           query=result.query, site=result.site)
+    return result
 
 
 def _corpus(env: ToolEnv) -> list[tuple[Hit, str, str]]:
