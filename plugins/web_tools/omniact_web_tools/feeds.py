@@ -18,6 +18,7 @@ from __future__ import annotations
 import calendar
 import io
 import re
+import xml.sax
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from html import unescape
@@ -48,8 +49,9 @@ def _refuse_entities(data: bytes) -> None:
 
     try:
         SafeET.fromstring(data, forbid_dtd=False, forbid_entities=True, forbid_external=True)
-    except DefusedXmlException as exc:
-        raise FeedError(f"feeds with entity declarations or external references are refused ({exc})") from None
+    except DefusedXmlException as exc:  # the message would echo the reference: name only the kind
+        raise FeedError(f"feeds with entity declarations or external references are refused "
+                        f"({type(exc).__name__})") from None
     except SafeET.ParseError:
         # Not well-formed: feedparser's loose parser may still read it, and it expands
         # no declared entities; a declaration is still refused here.
@@ -87,20 +89,26 @@ def _link(entry: Any, base: str) -> Optional[str]:
         href = item.get("href")
         if href:
             by_rel.setdefault(item.get("rel", "alternate"), href)
-    for href in (entry.get("link"), by_rel.get("alternate"), by_rel.get("self"), *by_rel.values()):
+    # feedparser copies an Atom id into ``link`` when there is no alternate link: a
+    # "tag:" URI is no link, so a rel="self" link is preferred to it.
+    given = str(entry.get("link") or "")
+    for href in (by_rel.get("alternate"), given if not given.startswith(("tag:", "urn:")) else "",
+                 by_rel.get("self"), *by_rel.values()):
         if href:
             return urljoin(base, href)
     ident = str(entry.get("id") or "")
     return ident if ident.startswith(("http://", "https://")) else None
 
 
-def parse_feed(data: bytes, url: str = "") -> tuple[str, list[Headline]]:
+def parse_feed(data: bytes, url: str = "", content_type: str = "") -> tuple[str, list[Headline]]:
     """The feed's title and its items, in document order; ``url`` is where the
-    feed came from (the base for relative links)."""
+    feed came from (the base for relative links), ``content_type`` its header
+    (it may name the charset)."""
     import feedparser
 
     _refuse_entities(data)
-    parsed = feedparser.parse(io.BytesIO(data), response_headers={"content-location": url} if url else None,
+    headers = {k: v for k, v in (("content-location", url), ("content-type", content_type)) if v}
+    parsed = feedparser.parse(io.BytesIO(data), response_headers=headers or None,
                               resolve_relative_uris=True, sanitize_html=True)
     if not parsed.get("version") and not parsed.entries:
         reason = parsed.get("bozo_exception")
@@ -115,6 +123,7 @@ def parse_feed(data: bytes, url: str = "") -> tuple[str, list[Headline]]:
         kind = entry.get("summary_detail", {}).get("type", "text/html")
         items.append(Headline(_plain(entry.get("title", ""), detail.get("type", "text/plain")), _link(entry, base),
                               _date(entry), _short(_plain(summary, kind))))
-    if parsed.get("bozo") and not any(i.title for i in items):  # broken and nothing readable in it
+    broken = isinstance(parsed.get("bozo_exception"), xml.sax.SAXException)  # not merely a charset quirk
+    if broken and not any(i.title for i in items):  # not well-formed, and nothing readable in it
         raise FeedError(f"not a readable feed ({parsed.get('bozo_exception')})")
     return title, items

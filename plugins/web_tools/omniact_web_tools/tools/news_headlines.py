@@ -91,7 +91,7 @@ class NewsHeadlines(WebTool):
         name = _choose(params.feed, list(s.feeds), s.default_feed)
         resp = env.http().get(s.feeds[name], headers={"Accept": "application/rss+xml, application/atom+xml, application/xml;q=0.9, */*;q=0.5"})
         try:
-            title, items = parse_feed(resp.body, s.feeds[name])
+            title, items = parse_feed(resp.body, s.feeds[name], resp.headers.get("Content-Type", ""))
         except FeedError as exc:
             raise SkillFailure(ResultCode.FAILED, f"{resp.url} is not a usable feed: {exc}", reason="bad_body") from None
         heads = [Headline(title=h.title, link=h.link, published=h.published, summary=h.summary) for h in items if h.title]
