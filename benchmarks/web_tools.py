@@ -1,10 +1,15 @@
-"""Web-tool call latency: every tool's offline provider, and the hardened HTTP
+"""Web-tool call latency: every tool's offline provider; the hardened HTTP
 client against a loopback server (stdlib ``http.server``) next to plain
-``urllib.request`` for the same request, so the cost of the safety checks shows.
+``urllib.request`` for the same request, so the cost of the safety checks shows;
+and whole tool calls against real servers on loopback: a Radicale (CalDAV
+calendar-query and ICS export of the tests' household calendar, 25 occurrences
+in two weeks) and, with ``--ha-python``, a Home Assistant with its demo
+integration (see docs/web_tools.md for how to install one).
 
-    python benchmarks/web_tools.py [--quick] [--out benchmarks/results]
+    python benchmarks/web_tools.py [--quick] [--out benchmarks/results] [--ha-python PATH]
 
-Prints a table and writes ``web_tools.json`` and ``web_tools.csv``.
+Prints a table and writes ``web_tools.json`` and ``web_tools.csv``; each row
+names the server (and version) it was measured against.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ import argparse
 import csv
 import json
 import statistics
+import tempfile
 import threading
 import time
 import urllib.request
@@ -66,18 +72,72 @@ def _time(fn: Callable[[], Any], n: int) -> list[float]:
     return out
 
 
-def _row(name: str, kind: str, samples: list[float]) -> dict[str, Any]:
+def _row(name: str, kind: str, samples: list[float], server: str = "") -> dict[str, Any]:
     q = statistics.quantiles(samples, n=20)
-    return {"case": name, "kind": kind, "n": len(samples), "median_ms": round(statistics.median(samples), 3),
-            "p95_ms": round(q[18], 3)}
+    return {"case": name, "kind": kind, "server": server, "n": len(samples),
+            "median_ms": round(statistics.median(samples), 3), "p95_ms": round(q[18], 3)}
+
+
+def _tool(registry: Any, name: str, params: dict[str, Any], settings: dict[str, Any]) -> Callable[[], Any]:
+    """One call of a tool; raises if it did not answer OK (a benchmark of failures measures nothing)."""
+    skill = registry.get(name)
+    p = skill.Params.model_validate(params)
+
+    def run() -> Any:
+        ctx = SkillContext(settings={"web_tools": settings})
+        r = skill.execute(p, ctx)
+        if not r.code.ok:
+            raise RuntimeError(f"{name}: {r.code.value} {r.message}")
+        return r
+
+    return run
+
+
+def _radicale_rows(registry: Any, n: int) -> list[dict[str, Any]]:
+    """calendar_events against a real Radicale: CalDAV REPORT and ICS export, Basic auth."""
+    from importlib.metadata import version
+
+    from omniact_web_tools.testing.radicale import PASSWORD, USER, running, upload
+
+    household = (Path(__file__).resolve().parents[1] / "plugins/web_tools/tests/data/household.ics").read_bytes()
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        for server in running(Path(folder)):
+            url = upload(server, "household", household)
+            base = {"timezone": "Europe/Berlin", "provider": "http", "retries": 0}
+            window = {"start": "2026-12-14", "end": "2026-12-27"}
+            label = f"Radicale {version('radicale')}"
+            for provider in ("caldav", "ics"):
+                call = _tool(registry, "calendar_events", window, {**base, "calendar_events": {
+                    "provider": provider, "base_url": url, "username": USER, "api_key": PASSWORD}})
+                assert len(call().data["events"]) == 25
+                rows.append(_row(f"calendar_events, 2 weeks ({provider})", "real server", _time(call, n), label))
+    return rows
+
+
+def _home_assistant_rows(registry: Any, ha_python: str, n: int) -> list[dict[str, Any]]:
+    from omniact_web_tools.testing.home_assistant import running as ha_running
+
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        for ha in ha_running(ha_python, Path(folder)):
+            settings = {"provider": "http", "retries": 0, "home_state": {"base_url": ha.url, "api_key": ha.token}}
+            label = f"Home Assistant {ha.version} (demo)"
+            rows.append(_row("home_state, entity id", "real server", _time(
+                _tool(registry, "home_state", {"entity_id": "light.bed_light"}, settings), n), label))
+            rows.append(_row("home_state, friendly name", "real server", _time(
+                _tool(registry, "home_state", {"entity_id": "Ceiling Lights"}, settings), n), label))
+    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="few repetitions (CI smoke)")
     ap.add_argument("--out", default="benchmarks/results", help="folder for web_tools.json / .csv")
+    ap.add_argument("--ha-python", default=None, help="python of a venv with homeassistant installed")
     args = ap.parse_args(argv)
     n = 20 if args.quick else 300
+    n_real = 10 if args.quick else 50
 
     rows = []
     registry = PluginHost(only=["web_tools.*"], builtins=False).skills()
@@ -102,10 +162,13 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(_row("web_search via SearXNG-shaped server", "http tool", _time(lambda: search.execute(sp, hctx), n)))
     finally:
         server.shutdown()
+    rows += _radicale_rows(registry, n_real)
+    if args.ha_python:
+        rows += _home_assistant_rows(registry, args.ha_python, n_real)
 
-    print(f"{'case':40} {'kind':10} {'n':>5} {'median ms':>10} {'p95 ms':>8}")
+    print(f"{'case':40} {'kind':11} {'server':30} {'n':>4} {'median ms':>10} {'p95 ms':>8}")
     for r in rows:
-        print(f"{r['case']:40} {r['kind']:10} {r['n']:>5} {r['median_ms']:>10.3f} {r['p95_ms']:>8.3f}")
+        print(f"{r['case']:40} {r['kind']:11} {r['server']:30} {r['n']:>4} {r['median_ms']:>10.3f} {r['p95_ms']:>8.3f}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "web_tools.json").write_text(json.dumps({"quick": args.quick, "rows": rows}, indent=1))

@@ -61,5 +61,7 @@ def query_calendar(http: SafeHttpClient, url: str, start: datetime, end: datetim
     client = DAVClient(url=url, headers=dict(headers), enable_rfc6764=False, features=None)
     client.session = SafeSession(http)  # type: ignore[assignment]
     calendar = client.calendar(url=url)
-    found = calendar.search(start=start, end=end, event=True, expand=False)
+    # post_filter=False: the window is applied again when the objects are expanded (ics.py),
+    # so caldav need not expand every series client-side a second time.
+    found = calendar.search(start=start, end=end, event=True, expand=False, post_filter=False)
     return [(str(obj.url), obj.data.encode("utf-8") if isinstance(obj.data, str) else obj.data) for obj in found]

@@ -35,12 +35,13 @@ def join_whole(items: Sequence[str], *, budget: int = BUDGET, lead: str = "", se
     return lead + joined(shown, len(items) - len(shown))
 
 
-_SENTENCE_END = re.compile(r"(?<=[.!?])\s+(?=[A-Z0-9\"'(])")
+# A sentence ends at ". " before a capital, but not after a list number ("2. Sort").
+_SENTENCE_END = re.compile(r"(?<=[^\d\s][.!?])\s+(?=[A-Z0-9\"'(])")
 
 
 def sentences_within(text: str, budget: int = BUDGET) -> str:
     """The whole sentences of ``text`` that fit in ``budget``; a first sentence
-    longer than that is cut at a word, with an ellipsis."""
+    longer than that is cut after a whole list step ("; ") or a word, with an ellipsis."""
     text = " ".join(text.split())
     out = ""
     for sentence in _SENTENCE_END.split(text):
@@ -50,7 +51,10 @@ def sentences_within(text: str, budget: int = BUDGET) -> str:
         out = joined
     if out or not text:
         return out
-    return text[: budget - 1].rsplit(" ", 1)[0].rstrip(",;:") + "…"
+    cut = text[: budget - 1]
+    if "; " in cut:  # a list of steps: end after a whole step
+        return cut[: cut.rindex("; ")] + " …"
+    return cut.rsplit(" ", 1)[0].rstrip(",;:") + "…"
 
 
 def spoken_day(day: date) -> str:

@@ -6,7 +6,7 @@ are the same code."""
 from __future__ import annotations
 
 import difflib
-from datetime import datetime
+from datetime import date, datetime
 from typing import Any, Callable, Optional
 from zoneinfo import ZoneInfo, ZoneInfoNotFoundError, available_timezones
 
@@ -19,6 +19,7 @@ from omniact_sdk.skills import Skill, SkillParams
 
 from ..base import ResultModel, ToolEnv, WebTool
 from ..offline import best_match, normalize
+from ..spoken import spoken_day
 
 
 class Params(SkillParams):
@@ -103,7 +104,8 @@ class CurrentTime(WebTool):
                       unix=int(now.timestamp()))
 
     def result_message(self, result: Result) -> str:
-        return f"it is {result.time} on {result.weekday} {result.date} ({result.timezone}, UTC{result.utc_offset})"
+        place = result.timezone.rsplit("/", 1)[-1].replace("_", " ")
+        return f"It is {result.time} on {spoken_day(date.fromisoformat(result.date))} in {place}."
 
 
 @hookimpl

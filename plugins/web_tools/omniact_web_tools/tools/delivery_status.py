@@ -3,6 +3,8 @@ AfterShip-style API (``GET <api_path>?tracking_numbers=...``), or offline data."
 
 from __future__ import annotations
 
+from datetime import date
+
 from typing import Any, Callable, Optional
 
 from pydantic import Field
@@ -15,6 +17,7 @@ from omniact_sdk.skills import Skill, SkillParams
 from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
 from ..offline import normalize
 from ..settings import ToolSettings, UrlStr
+from ..spoken import spoken_day
 
 # AfterShip's status tags, in words.
 STATUS_TEXT = {
@@ -145,12 +148,18 @@ class DeliveryStatus(WebTool):
         return _result(p["tracking_number"], p["carrier"], p["status"], p["expected_delivery"], events, s.max_events)
 
     def result_message(self, result: Result) -> str:
-        text = f"parcel {result.tracking_number} ({result.carrier or 'carrier unknown'}): {result.status_text}"
+        carrier = f" from {result.carrier.upper() if len(result.carrier) <= 3 else result.carrier.title()}" \
+            if result.carrier else ""
+        text = f"Parcel {result.tracking_number}{carrier} is {result.status_text}"
         if result.expected_delivery and not result.delivered:
-            text += f", expected {result.expected_delivery}"
+            try:
+                text += f", expected on {spoken_day(date.fromisoformat(result.expected_delivery[:10]))}"
+            except ValueError:
+                text += f", expected {result.expected_delivery}"
+        text += "."
         if result.events:
             last = result.events[0]
-            text += f"; last event: {last.message}" + (f" in {last.location}" if last.location else "")
+            text += f" Last update: {last.message.rstrip('.')}" + (f" in {last.location}" if last.location else "") + "."
         return text
 
 

@@ -7,6 +7,8 @@ from typing import Any, Callable, Optional, Union
 
 from pydantic import Field
 
+from omniact_sdk.actions import ResultCode
+from omniact_sdk.errors import SkillFailure
 from omniact_sdk.plugins import hookimpl
 from omniact_sdk.skills import Skill, SkillParams
 
@@ -55,6 +57,9 @@ class _Task(WireModel):
 
 
 def _result(name: str, items: list[Item]) -> Result:
+    if not items:  # the list exists but has no steps: nothing to follow, so not an OK
+        raise SkillFailure(ResultCode.NOT_FOUND, f"the checklist {name!r} has no steps", reason="empty_checklist",
+                           name=name)
     return Result(name=name, items=items, remaining=sum(not i.done for i in items))
 
 
@@ -113,8 +118,6 @@ class GetChecklist(WebTool):
         return _result(key, [Item(position=i, text=t, done=False) for i, t in enumerate(lists[key]["items"], 1)])
 
     def result_message(self, result: Result) -> str:
-        if not result.items:
-            return f"checklist {result.name!r} is empty"
         steps = "; ".join(f"{i.position}. {i.text}" + (" (done)" if i.done else "") for i in result.items)
         return f"{result.name}: {steps}"
 

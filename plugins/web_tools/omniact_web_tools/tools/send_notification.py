@@ -128,8 +128,9 @@ class SendNotification(WebTool):
         return Result(**entry)
 
     def result_message(self, result: Result) -> str:
-        where = "published on ntfy" if result.channel == "ntfy" else "queued in the offline outbox"
-        return f"notification {where} (topic {result.topic}, id {result.id})"
+        if result.channel == "ntfy":
+            return f"I sent the notification to {result.topic}."
+        return f"The notification is saved in the offline outbox for {result.topic}; nothing was sent."
 
 
 @hookimpl

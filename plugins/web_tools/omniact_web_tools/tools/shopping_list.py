@@ -18,6 +18,7 @@ from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
 from ..offline import best_match, not_found
 from ..safe_http import SafeHttpClient
 from ..settings import ToolSettings
+from ..spoken import join_whole
 
 
 class Params(SkillParams):
@@ -170,12 +171,13 @@ class ShoppingList(WebTool):
         return Result(action=params.action, item=params.item, items=items)
 
     def result_message(self, result: Result) -> str:
-        listed = ", ".join(f"{e.name}" + (f" x{e.amount:g}" if e.amount != 1 else "") for e in result.items) or "empty"
+        entries = [f"{e.name}" + (f" x{e.amount:g}" if e.amount != 1 else "") for e in result.items]
+        listed = join_whole(entries, lead="The shopping list has ") + "." if entries else "The shopping list is empty."
         if result.action == "add":
-            return f"added {result.item}; the list: {listed}"
+            return f"Added {result.item}. {listed}"
         if result.action == "remove":
-            return f"removed {result.item}; the list: {listed}"
-        return f"shopping list: {listed}"
+            return f"Removed {result.item}. {listed}"
+        return listed
 
 
 @hookimpl
