@@ -13,8 +13,12 @@ from typing import Any, Iterable, Optional
 
 __all__ = ["CalendarEvent", "IcsError", "events_between", "events_in"]
 
-#: Occurrences expanded per calendar before giving up (a window is at most 62 days).
-MAX_OCCURRENCES = 5000
+#: Occurrences kept per calendar: more than any answer lists (max_events is at most 500).
+MAX_OCCURRENCES = 1000
+# Occurrences come in start order as the library sees them; floating and all-day
+# ones are placed in the deployment's zone only here, so the scan runs a little
+# wider than the window (zone offsets differ by at most 26 hours).
+_MARGIN = timedelta(days=2)
 
 
 class IcsError(ValueError):
@@ -47,9 +51,10 @@ def _text(component: Any, name: str) -> Optional[str]:
     return text or None
 
 
-def events_in(text: str | bytes, start: datetime, end: datetime, tz: tzinfo) -> list[CalendarEvent]:
-    """Every occurrence in one calendar that overlaps ``[start, end)``; IcsError if
-    the text is not a calendar. ``start``/``end`` must be aware."""
+def events_in(text: str | bytes, start: datetime, end: datetime, tz: tzinfo,
+              limit: int = MAX_OCCURRENCES) -> list[CalendarEvent]:
+    """The first ``limit`` occurrences in one calendar that overlap ``[start, end)``,
+    in start order; IcsError if the text is not a calendar. ``start``/``end`` must be aware."""
     import icalendar  # imported on first use: plugin discovery stays fast
     import recurring_ical_events as recurring
 
@@ -62,19 +67,22 @@ def events_in(text: str | bytes, start: datetime, end: datetime, tz: tzinfo) -> 
         raise IcsError(f"unreadable calendar ({str(exc)[:120]})") from None
     out: list[CalendarEvent] = []
     for cal in calendars:
+        found: list[CalendarEvent] = []
         try:
-            # A slightly wider query: all-day and floating events are placed in the
-            # deployment's zone only below, so they are filtered exactly there.
-            occurrences = recurring.of(cal, skip_bad_series=True).between(start - timedelta(days=1),
-                                                                          end + timedelta(days=1))
+            for ev in recurring.of(cal).after(start - _MARGIN):  # lazy, in start order
+                if _start_of(ev, tz) >= end + _MARGIN or len(found) >= limit:
+                    break
+                found.extend(_occurrence(ev, start, end, tz))
         except Exception as exc:  # the libraries raise several types for malformed rules
             raise IcsError(f"cannot expand the calendar ({type(exc).__name__}: {str(exc)[:120]})") from None
-        for count, ev in enumerate(occurrences):
-            if count >= MAX_OCCURRENCES:
-                break
-            out.extend(_occurrence(ev, start, end, tz))
+        out.extend(found)
     out.sort(key=lambda e: (e.start, e.summary))
-    return out
+    return out[:limit]
+
+
+def _start_of(ev: Any, tz: tzinfo) -> datetime:
+    value = ev.get("DTSTART")
+    return _aware(value.dt, tz)[0] if value is not None else datetime.max.replace(tzinfo=tz)
 
 
 def _occurrence(ev: Any, start: datetime, end: datetime, tz: tzinfo) -> Iterable[CalendarEvent]:
@@ -95,12 +103,13 @@ def _occurrence(ev: Any, start: datetime, end: datetime, tz: tzinfo) -> Iterable
 
 
 def events_between(texts: str | bytes | Iterable[str | bytes], start: datetime, end: datetime,
-                   tz: tzinfo) -> list[CalendarEvent]:
-    """:func:`events_in` over one calendar or several (CalDAV returns one per event), merged and sorted."""
+                   tz: tzinfo, limit: int = MAX_OCCURRENCES) -> list[CalendarEvent]:
+    """:func:`events_in` over one calendar or several (CalDAV returns one per event),
+    merged, sorted and cut to the first ``limit``."""
     if isinstance(texts, (str, bytes)):
-        return events_in(texts, start, end, tz)
+        return events_in(texts, start, end, tz, limit)
     out: list[CalendarEvent] = []
     for text in texts:
-        out.extend(events_in(text, start, end, tz))
+        out.extend(events_in(text, start, end, tz, limit))
     out.sort(key=lambda e: (e.start, e.summary))
-    return out
+    return out[:limit]

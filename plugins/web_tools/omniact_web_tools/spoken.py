@@ -87,5 +87,6 @@ def spoken_agenda(result: Any) -> str:
             items.append(f"{e.summary} at {_clock(e.start)}")
         else:
             items.append(f"{e.summary} on {spoken_day(datetime.fromisoformat(e.start).date())} at {_clock(e.start)}")
-    count = f"{len(events)} event{'s' if len(events) != 1 else ''}"
+    count = ("at least " if getattr(result, "truncated", False) else "") + \
+        f"{len(events)} event{'s' if len(events) != 1 else ''}"
     return join_whole(items, lead=f"{when[0].upper()}{when[1:]} you have {count}: ") + "."

@@ -180,3 +180,15 @@ def test_caldav_unknown_collection_is_not_found(radicale, call) -> None:
                                                 api_key=PASSWORD))
     assert r.code in (ResultCode.NOT_FOUND, ResultCode.FAILED), r.message
     assert r.code is not ResultCode.OK
+
+
+def test_a_dense_series_is_cut_at_max_events_and_says_so(httpserver: HTTPServer, call) -> None:
+    minutely = "\r\n".join(["BEGIN:VCALENDAR", "VERSION:2.0", "PRODID:-//t//EN", "BEGIN:VEVENT", "UID:m",
+                            "DTSTAMP:20261201T000000Z", "DTSTART:20261213T000000Z", "SUMMARY:Sensor tick",
+                            "RRULE:FREQ=MINUTELY", "END:VEVENT", "END:VCALENDAR", ""])
+    httpserver.expect_request("/cal.ics").respond_with_data(minutely, content_type="text/calendar")
+    r = call("calendar_events", {"start": "2026-12-13", "end": "2027-02-12"}, {"provider": "http", **LIMITS,
+             "calendar_events": {"base_url": httpserver.url_for("/cal.ics"), "max_events": 5}})
+    assert r.code is ResultCode.OK and r.data["truncated"] is True
+    assert [e["start"] for e in r.data["events"]] == [f"2026-12-13T01:0{m}+01:00" for m in range(5)]
+    assert "at least 5 events" in r.message

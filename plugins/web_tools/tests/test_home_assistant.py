@@ -24,8 +24,9 @@ REPO = Path(__file__).resolve().parents[3]
 HA_PYTHON = os.environ.get("OMNIACT_HA_PYTHON") or str(REPO / ".venv-ha" / "bin" / "python")
 pytestmark = pytest.mark.skipif(
     not Path(HA_PYTHON).exists(),
-    reason="Home Assistant is not installed (heavy, not in the default setup): python3 -m venv .venv-ha && "
-           ".venv-ha/bin/pip install 'homeassistant==2024.1.6' python-dateutil, or set OMNIACT_HA_PYTHON")
+    reason="Home Assistant is not installed (heavy, not in the default setup): "
+           ".venv/bin/python -m omniact_web_tools.testing.home_assistant install .venv-ha "
+           "(about 3 min, 480 MB), or set OMNIACT_HA_PYTHON")
 
 
 @pytest.fixture(scope="module")

@@ -113,3 +113,12 @@ def test_the_spoken_report_has_no_internal_fields(httpserver: HTTPServer, call, 
                     "From the home state: Entrance light is on.")
     for leak in ("provider", "searxng", "hits", "query", "light.entrance", "..."):
         assert leak not in text
+
+
+def test_a_checklist_with_no_steps_is_not_found(httpserver: HTTPServer, call) -> None:
+    httpserver.expect_request("/api/v1/projects").respond_with_json([
+        {"id": 3, "title": "Organizing the dishes", "is_archived": False,
+         "views": [{"id": 9, "title": "List", "project_id": 3, "view_kind": "list", "position": 100}]}])
+    httpserver.expect_request("/api/v1/projects/3/views/9/tasks").respond_with_json([])
+    r = _run(call, httpserver, "get_checklist", {"name": "organizing the dishes"})
+    assert (r.code, r.data["reason"]) == (ResultCode.NOT_FOUND, "empty_checklist")

@@ -2,7 +2,16 @@
 heavy and pins its own dependencies, so it never shares the SDK's): the
 ``demo`` integration, onboarding done through the API the frontend uses, and
 optionally the MQTT integration on a given broker (set up by config flow, as
-a user does in the UI). See docs/web_tools.md for the install command."""
+a user does in the UI).
+
+Install one (about 3 minutes, 480 MB)::
+
+    python -m omniact_web_tools.testing.home_assistant install .venv-ha
+
+It runs with ``--skip-pip``: the requirements Home Assistant would otherwise
+download at its first start are installed up front, so a test run talks to
+nothing but loopback.
+"""
 
 from __future__ import annotations
 
@@ -36,6 +45,15 @@ logger:
   default: warning
 """
 CLIENT_ID = "http://127.0.0.1/"
+#: The newest Home Assistant for Python 3.11 (2024.2 needs 3.12; the simulated lights need 2025.3, i.e. 3.13).
+HA_VERSION = "2024.1.6"
+#: What 2024.1.6 installs at its first start for demo, onboarding, config and mqtt (found by starting it
+#: without --skip-pip), plus python-dateutil, which its calendar integration imports but its package omits.
+HA_REQUIREMENTS = (
+    "python-dateutil", "Pillow==10.1.0", "SQLAlchemy==2.0.23", "fnv-hash-fast==0.5.0", "ha-ffmpeg==3.1.0",
+    "hassil==1.5.1", "home-assistant-intents==2024.1.2", "mutagen==1.47.0", "numpy==1.26.0", "paho-mqtt==1.6.1",
+    "psutil-home-assistant==0.0.1", "pyotp==2.8.0", "PyQRCode==1.2.1", "PyTurboJPEG==1.7.1", "janus==1.0.0",
+)
 
 
 @dataclass
@@ -134,7 +152,7 @@ def start(python: str, folder: Path, *, timeout: float = 240) -> HomeAssistant:
     log = config_dir / "home-assistant.log"
     log_start = log.stat().st_size if log.exists() else 0
     out = open(folder / "hass.stdout", "ab")
-    proc = subprocess.Popen([python, "-m", "homeassistant", "-c", str(config_dir)], stdout=out,
+    proc = subprocess.Popen([python, "-m", "homeassistant", "-c", str(config_dir), "--skip-pip"], stdout=out,
                             stderr=subprocess.STDOUT)
     url = f"http://127.0.0.1:{port}"
     try:
@@ -160,3 +178,22 @@ def running(python: str, folder: Path) -> Iterator[HomeAssistant]:
         yield ha
     finally:
         stop(ha)
+
+
+def install(venv: Path) -> Path:
+    """Create ``venv`` with Home Assistant and the requirements its test setup loads; return its python."""
+    import sys
+
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    python = venv / "bin" / "python"
+    subprocess.run([str(python), "-m", "pip", "install", "-q", f"homeassistant=={HA_VERSION}", *HA_REQUIREMENTS],
+                   check=True)
+    return python
+
+
+if __name__ == "__main__":
+    import sys
+
+    if len(sys.argv) != 3 or sys.argv[1] != "install":
+        raise SystemExit("usage: python -m omniact_web_tools.testing.home_assistant install VENV_DIR")
+    print(install(Path(sys.argv[2])))

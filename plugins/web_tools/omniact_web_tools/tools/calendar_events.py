@@ -63,6 +63,7 @@ class Result(ResultModel):
     start: str
     end: str
     events: list[Event]
+    truncated: bool = False  # more events than max_events: these are the first ones
 
 
 class Settings(ToolSettings):
@@ -173,7 +174,7 @@ class CalendarEvents(WebTool):
         url, headers = credentials(env)
         resp = env.http().get(url, headers={"Accept": "text/calendar, */*;q=0.5", **headers})
         try:
-            found = events_between(resp.body, start, end, tz)
+            found = events_between(resp.body, start, end, tz, limit=_limit(env))
         except IcsError as exc:
             raise SkillFailure(ResultCode.FAILED, f"{resp.url} is not a usable calendar: {exc}", reason="bad_body") from None
         return _result(env, start, end, found)
@@ -188,7 +189,7 @@ class CalendarEvents(WebTool):
         unreadable: list[str] = []
         for href, body in objects:
             try:
-                found.extend(events_between(body, start, end, tz))
+                found.extend(events_between(body, start, end, tz, limit=_limit(env)))
             except IcsError as exc:
                 unreadable.append(f"{href}: {exc}")
         found.sort(key=lambda e: (e.start, e.summary))
@@ -208,10 +209,15 @@ class CalendarEvents(WebTool):
         return spoken_agenda(result)
 
 
+def _limit(env: ToolEnv) -> int:
+    """One more than is shown, so a cut list is known to be cut."""
+    return env.settings.max_events + 1  # type: ignore[attr-defined]
+
+
 def _result(env: ToolEnv, start: datetime, end: datetime, found: list[CalendarEvent]) -> Result:
     s: Settings = env.settings  # type: ignore[assignment]
     return Result(start=start.isoformat(timespec="minutes"), end=end.isoformat(timespec="minutes"),
-                  events=[_event(e) for e in found[: s.max_events]])
+                  events=[_event(e) for e in found[: s.max_events]], truncated=len(found) > s.max_events)
 
 
 def caldav_objects(env: ToolEnv, url: str, start: datetime, end: datetime,
