@@ -48,15 +48,38 @@ BODY = json.dumps({"results": [{"url": f"https://example.org/{i}", "title": f"hi
                                for i in range(10)]}).encode()
 
 
+_LEAD = "An umbrella is a folding canopy supported by ribs. It protects against rain."
+# Answers in the shape of each service (see plugins/web_tools/tests for fuller samples).
+ROUTES: dict[str, tuple[bytes, str]] = {
+    "/search": (BODY, "application/json"),
+    "/nominatim/search": (json.dumps([{"lat": "48.8582599", "lon": "2.2945006", "name": "Eiffel Tower",
+                                       "display_name": "Eiffel Tower, Paris, France", "addresstype": "man_made"}]
+                                     ).encode(), "application/json"),
+    "/api/rest_v1/page/summary/Umbrella": (json.dumps({"type": "standard", "title": "Umbrella", "extract": _LEAD,
+                                                       "description": "canopy"}).encode(), "application/json"),
+    "/w/api.php": (json.dumps({"batchcomplete": True, "query": {"general": {
+        "generator": "MediaWiki 1.39.10", "server": "http://127.0.0.1", "articlepath": "/wiki/$1",
+        "scriptpath": "/w"}, "extensions": [{"name": "Parsoid"}]}}).encode(), "application/json"),
+    "/w/rest.php/v1/page/Umbrella/with_html": (json.dumps({"id": 1, "key": "Umbrella", "title": "Umbrella",
+        "html": f"<html><body><section><p>{_LEAD}</p><h2>History</h2><p>Old.</p></section></body></html>"}
+                                                           ).encode(), "application/json"),
+    "/news.rss": (("<?xml version='1.0'?><rss version='2.0'><channel><title>News</title>" + "".join(
+        f"<item><title>Headline {i}</title><link>https://n.example/{i}</link>"
+        f"<pubDate>Sun, 13 Dec 2026 0{i}:00:00 +0100</pubDate><description>&lt;p&gt;Text {i}&lt;/p&gt;</description>"
+        "</item>" for i in range(10)) + "</channel></rss>").encode(), "application/rss+xml"),
+}
+
+
 class _Handler(BaseHTTPRequestHandler):
     protocol_version = "HTTP/1.1"
 
     def do_GET(self) -> None:  # noqa: N802 (http.server's name)
-        self.send_response(200)
-        self.send_header("Content-Type", "application/json")
-        self.send_header("Content-Length", str(len(BODY)))
+        body, kind = ROUTES.get(self.path.split("?", 1)[0], (b"not found", "text/plain"))
+        self.send_response(200 if kind != "text/plain" else 404)
+        self.send_header("Content-Type", kind)
+        self.send_header("Content-Length", str(len(body)))
         self.end_headers()
-        self.wfile.write(BODY)
+        self.wfile.write(body)
 
     def log_message(self, *args: Any) -> None:
         pass
@@ -160,6 +183,19 @@ def main(argv: list[str] | None = None) -> int:
         hctx = SkillContext(settings={"web_tools": {"web_search": {
             "provider": "searxng", "base_url": f"http://127.0.0.1:{server.server_port}"}}})
         rows.append(_row("web_search via SearXNG-shaped server", "http tool", _time(lambda: search.execute(sp, hctx), n)))
+        base = f"http://127.0.0.1:{server.server_port}"
+        http_calls = [
+            ("encyclopedia_summary, Wikimedia REST", "encyclopedia_summary", {"title": "Umbrella"},
+             {"base_url": base, "api": "wikimedia"}),
+            ("encyclopedia_summary, MediaWiki rest.php + siteinfo", "encyclopedia_summary", {"title": "Umbrella"},
+             {"base_url": base, "api": "rest"}),
+            ("news_headlines, RSS 2.0 (10 items)", "news_headlines", {"feed": "news"},
+             {"feeds": {"news": f"{base}/news.rss"}}),
+            ("geocode, Nominatim jsonv2", "geocode", {"query": "the Eiffel Tower"}, {"base_url": f"{base}/nominatim"}),
+        ]
+        for label, tool, params, own in http_calls:
+            rows.append(_row(label, "http tool", _time(_tool(registry, tool, params, {
+                "provider": "http", "retries": 0, tool: own}), n), "loopback, service-shaped"))
     finally:
         server.shutdown()
     rows += _radicale_rows(registry, n_real)
