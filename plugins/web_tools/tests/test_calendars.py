@@ -192,3 +192,37 @@ def test_a_dense_series_is_cut_at_max_events_and_says_so(httpserver: HTTPServer,
     assert r.code is ResultCode.OK and r.data["truncated"] is True
     assert [e["start"] for e in r.data["events"]] == [f"2026-12-13T01:0{m}+01:00" for m in range(5)]
     assert "at least 5 events" in r.message
+
+
+def _multistatus(bodies: list[str]) -> str:
+    parts = "".join(
+        f"<D:response><D:href>/alice/household/{i}.ics</D:href><D:propstat><D:prop>"
+        f"<D:getetag>\"{i}\"</D:getetag><C:calendar-data>{body}</C:calendar-data>"
+        "</D:prop><D:status>HTTP/1.1 200 OK</D:status></D:propstat></D:response>" for i, body in enumerate(bodies))
+    return ('<?xml version="1.0" encoding="utf-8"?><D:multistatus xmlns:D="DAV:" '
+            f'xmlns:C="urn:ietf:params:xml:ns:caldav">{parts}</D:multistatus>')
+
+
+def test_caldav_partial_answer_is_failed_with_what_was_read(httpserver: HTTPServer, call) -> None:
+    pytest.importorskip("caldav")
+    good = ("BEGIN:VCALENDAR\nVERSION:2.0\nPRODID:-//t//EN\nBEGIN:VEVENT\nUID:a\nDTSTAMP:20261201T000000Z\n"
+            "DTSTART:20261215T100000Z\nDTEND:20261215T110000Z\nSUMMARY:Plumber\nEND:VEVENT\nEND:VCALENDAR\n")
+    broken = ("BEGIN:VCALENDAR\nVERSION:2.0\nPRODID:-//t//EN\nBEGIN:VEVENT\nUID:b\nDTSTART:20261215T100000Z\n"
+              "RRULE:FREQ=SOMETIMES\nSUMMARY:Broken\nEND:VEVENT\nEND:VCALENDAR\n")
+    httpserver.expect_request("/alice/household/", method="REPORT").respond_with_data(
+        _multistatus([good, broken]), status=207, content_type="application/xml; charset=utf-8")
+    r = call("calendar_events", {"start": "2026-12-15", "end": None}, {"provider": "http", **LIMITS, "calendar_events": {
+        "provider": "caldav", "base_url": httpserver.url_for("/alice/household/"), "api_key": "tok"}})
+    assert (r.code, r.data["reason"]) == (ResultCode.FAILED, "partial"), r.message
+    assert [e["summary"] for e in r.data["events"]] == ["Plumber"] and len(r.data["unreadable"]) == 1
+    req = httpserver.log[0][0]
+    assert (req.headers["Depth"], req.headers["Authorization"]) == ("1", "Bearer tok")
+    assert b"time-range" in req.get_data() and b"calendar-query" in req.get_data()
+
+
+def test_caldav_server_error_is_unavailable(httpserver: HTTPServer, call) -> None:
+    pytest.importorskip("caldav")
+    httpserver.expect_request("/alice/household/", method="REPORT").respond_with_data("oops", status=503)
+    r = call("calendar_events", {"start": "2026-12-15", "end": None}, {"provider": "http", **LIMITS, "calendar_events": {
+        "provider": "caldav", "base_url": httpserver.url_for("/alice/household/")}})
+    assert (r.code, r.data["reason"]) == (ResultCode.UNAVAILABLE, "http_status"), r.message

@@ -184,7 +184,8 @@ class CalendarEvents(WebTool):
         tz = env.tz()
         start, end = window(params, env.now(), tz)
         url, headers = credentials(env)
-        objects = caldav_objects(env, url, start, end, headers)
+        # A collection's URL ends with "/" (the settings drop it); some servers answer 301 without it.
+        objects = caldav_objects(env, url if url.endswith("/") else url + "/", start, end, headers)
         found: list[CalendarEvent] = []
         unreadable: list[str] = []
         for href, body in objects:
