@@ -18,14 +18,15 @@ __all__ = ["BUDGET", "join_whole", "sentences_within", "spoken_agenda", "spoken_
 BUDGET = 230
 
 
-def join_whole(items: Sequence[str], *, budget: int = BUDGET, lead: str = "", sep: str = ", ") -> str:
+def join_whole(items: Sequence[str], *, budget: int = BUDGET, lead: str = "", sep: str = ", ",
+               last: str = " and ", more: str = "more") -> str:
     """``lead`` + as many whole ``items`` as fit in ``budget`` ("a, b and c"),
     then "and N more" for the rest. The first item is always whole."""
 
-    def joined(shown: Sequence[str], more: int) -> str:
-        if more:
-            return sep.join(shown) + f" and {more} more"
-        return sep.join(shown[:-1]) + " and " + shown[-1] if len(shown) > 1 else "".join(shown)
+    def joined(shown: Sequence[str], hidden: int) -> str:
+        if hidden:
+            return sep.join(shown) + f" and {hidden} {more}"
+        return sep.join(shown[:-1]) + last + shown[-1] if len(shown) > 1 else "".join(shown)
 
     shown: list[str] = []
     for i, item in enumerate(items):

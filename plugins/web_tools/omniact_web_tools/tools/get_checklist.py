@@ -15,6 +15,7 @@ from omniact_sdk.skills import Skill, SkillParams
 from ..base import ResultModel, ToolEnv, WebTool, WireModel, parse_wire
 from ..offline import best_match, not_found
 from ..settings import ToolSettings
+from ..spoken import join_whole
 
 
 class Params(SkillParams):
@@ -118,8 +119,9 @@ class GetChecklist(WebTool):
         return _result(key, [Item(position=i, text=t, done=False) for i, t in enumerate(lists[key]["items"], 1)])
 
     def result_message(self, result: Result) -> str:
-        steps = "; ".join(f"{i.position}. {i.text}" + (" (done)" if i.done else "") for i in result.items)
-        return f"{result.name}: {steps}"
+        steps = [f"{i.position}. {i.text}" + (" (done)" if i.done else "") for i in result.items]
+        return join_whole(steps, lead=f"{result.name[0].upper()}{result.name[1:]}: ", sep="; ", last="; ",
+                          more="more steps")
 
 
 @hookimpl
