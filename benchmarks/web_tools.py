@@ -3,8 +3,9 @@ client against a loopback server (stdlib ``http.server``) next to plain
 ``urllib.request`` for the same request, so the cost of the safety checks shows;
 and whole tool calls against real servers on loopback: a Radicale (CalDAV
 calendar-query and ICS export of the tests' household calendar, 25 occurrences
-in two weeks) and, with ``--ha-python``, a Home Assistant with its demo
-integration (see docs/web_tools.md for how to install one).
+in two weeks), Debian's MediaWiki (rest.php, and api.php with TextExtracts)
+where it is installed, and, with ``--ha-python``, a Home Assistant with its
+demo integration (see docs/web_tools.md for how to install them).
 
     python benchmarks/web_tools.py [--quick] [--out benchmarks/results] [--ha-python PATH]
 
@@ -138,6 +139,34 @@ def _radicale_rows(registry: Any, n: int) -> list[dict[str, Any]]:
     return rows
 
 
+def _mediawiki_rows(registry: Any, n: int) -> list[dict[str, Any]]:
+    """encyclopedia_summary against Debian's MediaWiki: rest.php, and the Action API with TextExtracts."""
+    from omniact_web_tools.testing.mediawiki import missing, running
+
+    if missing():
+        print(f"skipping MediaWiki: {missing()}")
+        return []
+    pages = {"Umbrella": "An '''umbrella''' is a folding canopy.<ref>Handbook.</ref> It protects against rain.\n\n"
+                         "== History ==\nOld.\n", "Umbrellas": "#REDIRECT [[Umbrella]]\n"}
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        for plain, extracts in running(Path(folder), pages):
+            with urllib.request.urlopen(f"{plain.url}/api.php?action=query&meta=siteinfo&format=json") as resp:
+                label = json.load(resp)["query"]["general"]["generator"]
+            for wiki, how in ((plain, "rest.php"), (extracts, "api.php + TextExtracts")):
+                skill = registry.get("encyclopedia_summary")
+                ctx = SkillContext(settings={"web_tools": {"provider": "http", "retries": 0,
+                                                           "encyclopedia_summary": {"base_url": wiki.url}}})
+                params = skill.Params.model_validate({"title": "Umbrella"})
+
+                def ask(skill: Any = skill, params: Any = params, ctx: Any = ctx) -> None:  # detection cached in ctx
+                    if not skill.execute(params, ctx).code.ok:
+                        raise RuntimeError("encyclopedia_summary did not answer")
+
+                rows.append(_row(f"encyclopedia_summary, {how}", "real server", _time(ask, n), label))
+    return rows
+
+
 def _home_assistant_rows(registry: Any, ha_python: str, n: int) -> list[dict[str, Any]]:
     from omniact_web_tools.testing.home_assistant import running as ha_running
 
@@ -199,6 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         server.shutdown()
     rows += _radicale_rows(registry, n_real)
+    rows += _mediawiki_rows(registry, n_real)
     if args.ha_python:
         rows += _home_assistant_rows(registry, args.ha_python, n_real)
 

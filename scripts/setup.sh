@@ -15,6 +15,9 @@ apt_pkgs=()
 command -v mosquitto >/dev/null 2>&1 || [ -x /usr/sbin/mosquitto ] || apt_pkgs+=(mosquitto)
 command -v espeak-ng >/dev/null 2>&1 || apt_pkgs+=(espeak-ng)
 command -v sox >/dev/null 2>&1 || apt_pkgs+=(sox)
+# A real MediaWiki for the encyclopedia tests (PHP's built-in server; micro-httpd only fills the package's web-server dependency).
+[ -f /usr/share/mediawiki/maintenance/install.php ] && command -v php >/dev/null 2>&1 || \
+  apt_pkgs+=(mediawiki php8.2-cli php8.2-cgi php8.2-sqlite3 micro-httpd)
 if [ ${#apt_pkgs[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     log "installing ${apt_pkgs[*]} (apt)"

@@ -14,11 +14,14 @@ usual script paths, which says whether TextExtracts is installed.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
+from html import unescape
 from html.parser import HTMLParser
 from typing import Any, Optional
+from urllib.parse import unquote
 
-__all__ = ["WikiApi", "lead_text", "siteinfo_api"]
+__all__ = ["WikiApi", "lead_text", "redirect_target", "siteinfo_api"]
 
 #: Where ``api.php`` usually lives below the wiki's host: "" (``/api.php``) or "/w" (Wikimedia, Debian).
 SCRIPT_PATHS = ("/w", "")
@@ -47,6 +50,17 @@ def siteinfo_api(script_url: str, info: Any) -> Optional[WikiApi]:
     article = f"{server}{general['articlepath']}" if server and general.get("articlepath") else None
     kind = "action" if "TextExtracts" in names else "rest"
     return WikiApi(kind, script_url, article, general.get("generator"))
+
+
+_REDIRECT = re.compile(r'<link\b(?=[^>]*\brel="mw:PageProp/redirect")[^>]*\bhref="\./([^"#]+)', re.IGNORECASE)
+
+
+def redirect_target(html: str) -> Optional[str]:
+    """The page a redirect page points to, from its Parsoid HTML
+    (``<link rel="mw:PageProp/redirect" href="./Target">``): MediaWiki 1.39's
+    rest.php answers a redirect page with its own HTML, not a 30x."""
+    found = _REDIRECT.search(html)
+    return unquote(unescape(found.group(1))).replace("_", " ") if found else None
 
 
 class _Lead(HTMLParser):

@@ -20,7 +20,7 @@ from ..offline import best_match, not_found
 from ..safe_http import HttpResponse
 from ..settings import ToolSettings, UrlStr
 from ..spoken import BUDGET, sentences_within
-from ..wiki import SCRIPT_PATHS, WikiApi, lead_text, siteinfo_api
+from ..wiki import SCRIPT_PATHS, WikiApi, lead_text, redirect_target, siteinfo_api
 
 
 class Params(SkillParams):
@@ -48,12 +48,14 @@ def _summary_path(env: ToolEnv, title: str) -> str:
 
 
 def _summary_probe(env: ToolEnv, title: str) -> Optional[HttpResponse]:
-    """The summary answer if the base URL serves the Wikimedia REST API (any non-404,
-    or a JSON 404 in its error format: "no page of that name"); None for a plain 404."""
+    """The summary answer if the base URL serves the Wikimedia REST API (a JSON
+    answer, or a JSON 404 in its error format: "no page of that name"); None for
+    anything else: a plain 404, or the HTML page a wiki that routes every path to
+    index.php redirects to (MediaWiki behind ``php -S`` or a catch-all rewrite)."""
     resp = env.http().get(_summary_path(env, title), params={"redirect": "true"}, accept=(404,),
                           headers={"Accept": "application/json"})
     if resp.status != 404:
-        return resp
+        return resp if "json" in (resp.headers.get("Content-Type") or "").lower() else None
     try:
         body = resp.json()
     except SkillFailure:
@@ -133,9 +135,15 @@ class _RestPage(WireModel):
 
 
 def _rest(env: ToolEnv, api: WikiApi, title: str) -> Result:
-    path = quote(title.replace(" ", "_"), safe="")
-    resp = env.http().get(f"{api.script_url}/rest.php/v1/page/{path}/with_html")
-    page = parse_wire(_RestPage, resp.json(), "MediaWiki rest.php")
+    http = env.http()
+    for _hop in range(2):  # a redirect page, then its target (MediaWiki follows no double redirects either)
+        path = quote(title.replace(" ", "_"), safe="")
+        resp = http.get(f"{api.script_url}/rest.php/v1/page/{path}/with_html")
+        page = parse_wire(_RestPage, resp.json(), "MediaWiki rest.php")
+        target = redirect_target(page.html)
+        if target is None:
+            break
+        title = target
     extract = lead_text(page.html)
     if not extract:
         raise SkillFailure(ResultCode.FAILED, f"the article {page.title!r} has no lead paragraph to summarise",
