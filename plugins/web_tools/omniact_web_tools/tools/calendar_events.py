@@ -8,6 +8,7 @@ or offline data. Recurrences, overrides and time zones are expanded by
 from __future__ import annotations
 
 import base64
+import importlib.util
 from datetime import datetime, time, timedelta, tzinfo
 from typing import Any, Callable, ClassVar, Literal, Optional
 from urllib.parse import unquote, urlsplit, urlunsplit
@@ -224,11 +225,9 @@ def _result(env: ToolEnv, start: datetime, end: datetime, found: list[CalendarEv
 def caldav_objects(env: ToolEnv, url: str, start: datetime, end: datetime,
                    headers: dict[str, str]) -> list[tuple[str, bytes]]:
     """(href, iCalendar body) of each object the server matched; its errors as results."""
-    try:
-        import caldav  # noqa: F401  (the optional extra; query_calendar uses it)
-    except ImportError:
+    if importlib.util.find_spec("caldav") is None:  # the optional extra; query_calendar imports it
         raise SkillFailure(ResultCode.UNAVAILABLE, str(MissingExtraError("caldav", "omniact-web-tools", "caldav")),
-                           reason="config") from None
+                           reason="config")
     try:
         return query_calendar(env.http(), url, start, end, headers)
     except SkillFailure:
