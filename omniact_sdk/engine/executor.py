@@ -55,6 +55,9 @@ class ExecutorSettings(BaseModel):
     timeouts: dict[str, float] = Field(default_factory=dict, description="per-skill time limits (s)")
     check_timeout_s: float = Field(default=2.0, gt=0, description="a monitor check running longer halts the devices")
     frame_timeout_s: float = Field(default=1.5, gt=0, description="no new camera frames for this long halts them")
+    refuse_unseen: bool = Field(default=True, description="refuse a watched physical call when no camera gives a "
+                                                          "frame before it starts (False: start it; the frame "
+                                                          "timeout halts it)")
     halt_grace_s: float = Field(default=3.0, ge=0, description="how long a halted skill may take to return")
     latch_halt: bool = Field(default=True, description="deactivate halted devices until the skill has returned")
     max_workers: int = Field(default=8, ge=1, le=64)
@@ -241,6 +244,11 @@ class Executor:
         monitored = (self.monitor is not None and bool(self.pump.cameras)
                      and ActionType(bound.skill.action_type) is not ActionType.SENSE)
         before = self.pump.capture() if monitored else {}
+        if monitored and not before and self.config.refuse_unseen:
+            return CallOutcome(call=bound.call, result=SkillResult.failure(
+                ResultCode.UNAVAILABLE, f"the monitor cannot see: no camera gave a frame "
+                                        f"({'; '.join(self.pump.errors[-len(self.pump.cameras):])}); "
+                                        f"{bound.name} was not started", monitor_error="no camera frames"))
         t_start = time.monotonic()
         watcher: Optional[Watcher] = None
         if monitored and self.config.watch:

@@ -47,6 +47,8 @@ class FramePump:
                 frame = cam.read()
             except Exception as exc:  # a camera dropping out must not kill the pump
                 self.errors = (self.errors + [f"{name}: {type(exc).__name__}: {exc}"])[-5:]
+                with self._cond:
+                    self._latest.pop(name, None)  # its last frame is not what it sees now
                 continue
             frames[name] = frame
             try:

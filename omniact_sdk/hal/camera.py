@@ -16,14 +16,17 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Frame:
-    """One image. ``image`` is an HxWx3 uint8 RGB array; ``timestamp`` is
-    ``time.monotonic()`` at capture, ``sim_time`` the simulator clock if any."""
+    """One image. ``image`` is an HxWx3 uint8 RGB array (``encoding`` ``rgb8``;
+    a depth image is HxW, e.g. ``32FC1`` metres); ``timestamp`` is
+    ``time.monotonic()`` at capture, ``sim_time`` the simulator clock if any.
+    Every driver makes this same type, so pumps and buffers need not know which."""
 
     image: "np.ndarray"
     timestamp: float
     camera: str
     seq: int = 0
     sim_time: Optional[float] = None
+    encoding: str = "rgb8"
 
     @property
     def shape(self) -> tuple[int, ...]:

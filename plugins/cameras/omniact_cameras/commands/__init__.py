@@ -1,0 +1,1 @@
+"""``omniact calibrate``."""
