@@ -152,7 +152,7 @@ class Watcher:
             if gen == generation:
                 if time.monotonic() - last_new > self.frame_timeout_s:
                     self.fail(f"no camera frames for {self.frame_timeout_s:g} s "
-                              f"({'; '.join(self.pump.errors) or 'the cameras returned nothing'})")
+                              f"({'; '.join(dict.fromkeys(self.pump.errors)) or 'the cameras returned nothing'})")
                     return
                 continue
             generation, last_new = gen, time.monotonic()

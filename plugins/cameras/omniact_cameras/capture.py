@@ -164,6 +164,13 @@ class CaptureCamera(Camera):
             self._latest = Frame(image=image, timestamp=ts, camera=self.name, seq=self._seq)
             self._cond.notify_all()
 
+    def _short(self, exc: BaseException) -> str:
+        """An error's text without this camera's name in front (the caller adds it once)."""
+        text = str(exc)
+        prefix = f"{self.name}: "
+        text = text[len(prefix):] if text.startswith(prefix) else text
+        return text if isinstance(exc, DeviceError) else f"{type(exc).__name__}: {text}"
+
     def _mark_down(self, error: str) -> None:
         with self._cond:
             if self._down_since is None:
@@ -194,7 +201,7 @@ class CaptureCamera(Camera):
                 except Exception as exc:
                     if source is not None:
                         _close_quietly(source)
-                    self._mark_down(f"reconnect failed: {type(exc).__name__}: {exc}")
+                    self._mark_down(f"reconnecting: {self._short(exc)}")
                     self._stop.wait(delay)
                     delay = min(delay * 2, self.config.reconnect_max_s)
                     continue
@@ -216,7 +223,7 @@ class CaptureCamera(Camera):
                     return
                 self._source = None
                 _close_quietly(source)
-                self._mark_down(f"{type(exc).__name__}: {exc}")
+                self._mark_down(self._short(exc))
                 continue
             self._publish(image, ts)
 
@@ -238,14 +245,12 @@ class CaptureCamera(Camera):
 
     def _raise_if_unusable(self) -> None:
         if self._down_since is not None:
-            raise DeviceNotConnectedError(
-                f"{self.name}: UNAVAILABLE: {self.describe_source()} has been down for "
-                f"{time.monotonic() - self._down_since:.1f} s, reconnecting ({self._error})")
+            raise DeviceNotConnectedError(f"{self.name}: UNAVAILABLE: {self.describe_source()} is down ({self._error})")
         if self.frozen:
             raise CameraFrozenError(
-                f"{self.name}: {self.describe_source()} is frozen: the same image for "
-                f"{time.monotonic() - (self._same_since or 0):.1f} s ({self._same_count + 1} frames); the picture "
-                "is not live (a stuck encoder or a camera that stopped capturing)")
+                f"{self.name}: {self.describe_source()} is frozen: the same image for over "
+                f"{self.config.freeze_after_s:g} s; the picture is not live (a stuck encoder or a camera that "
+                "stopped capturing)")
 
     @property
     def frozen(self) -> bool:

@@ -49,8 +49,9 @@ class _Closed(BaseModel):
 
 
 class PlaceVolume(BaseModel):
-    """A place in the base frame: a disc of ``radius`` around (x, y) from
-    ``below`` under ``z`` to ``above`` over it (objects stand up in it)."""
+    """A place in the base frame: a box of ``half_x`` by ``half_y`` (a tray, a
+    bin) or else a disc of ``radius`` around (x, y), from ``below`` under
+    ``z`` to ``above`` over it (objects stand up in it)."""
 
     model_config = ConfigDict(extra="ignore", frozen=True)  # the grasp's place table carries more keys
 
@@ -58,8 +59,19 @@ class PlaceVolume(BaseModel):
     y: float
     z: float = 0.0
     radius: float = Field(default=0.15, gt=0)
+    half_x: Optional[float] = Field(default=None, gt=0)
+    half_y: Optional[float] = Field(default=None, gt=0)
     below: float = Field(default=0.05, ge=0)
     above: float = Field(default=0.09, ge=0)
+
+    def outline(self, sides: int = 16) -> list[tuple[float, float]]:
+        import math
+
+        if self.half_x is not None or self.half_y is not None:
+            hx, hy = self.half_x or self.radius, self.half_y or self.radius
+            return [(self.x + sx * hx, self.y + sy * hy) for sx in (-1, 1) for sy in (-1, 1)]
+        return [(self.x + self.radius * math.cos(2 * math.pi * i / sides),
+                 self.y + self.radius * math.sin(2 * math.pi * i / sides)) for i in range(sides)]
 
 
 class ViewSettings(_Closed):
@@ -141,13 +153,9 @@ def camera_models(runtime: "Runtime") -> dict[str, CameraModel]:
     return out
 
 
-def region(model: CameraModel, place: PlaceVolume, sides: int = 16) -> Optional[tuple[float, float, float, float]]:
+def region(model: CameraModel, place: PlaceVolume) -> Optional[tuple[float, float, float, float]]:
     """The image box (fractions) of a place's volume, or None when it is out of view."""
-    import math
-
-    pts = [(place.x + place.radius * math.cos(2 * math.pi * i / sides),
-            place.y + place.radius * math.sin(2 * math.pi * i / sides), z)
-           for i in range(sides) for z in (place.z - place.below, place.z + place.above)]
+    pts = [(x, y, z) for x, y in place.outline() for z in (place.z - place.below, place.z + place.above)]
     px = [p for p in model.project(pts) if p is not None]
     if len(px) < len(pts) // 2:
         return None  # mostly behind the camera

@@ -99,8 +99,9 @@ class StreamCamera(CaptureCamera):
         except (DeviceNotConnectedError, ImportError):  # already clear; ImportError names the extra
             raise
         except Exception as exc:
+            why = getattr(exc, "strerror", None) or str(exc)  # PyAV's errors repeat the URL
             raise DeviceNotConnectedError(f"{self.name}: cannot open {self.describe_source()}: "
-                                          f"{type(exc).__name__}: {exc}") from exc
+                                          f"{type(exc).__name__}: {why}") from exc
 
     def _ffmpeg_options(self) -> dict[str, str]:
         # Live view, not playback: no input buffering, frames out as soon as they are decoded.

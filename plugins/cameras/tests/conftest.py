@@ -40,13 +40,26 @@ def world() -> Iterator[Any]:
 
 @pytest.fixture
 def make_mjpeg(world: Any) -> Iterator[Callable[..., Any]]:
-    """``make_mjpeg(camera="front", fps=15, port=0)``: a started server rendering the scene."""
+    """``make_mjpeg(camera="front", fps=15, port=0, noise=0)``: a started server
+    rendering the scene; ``noise`` adds a sensor's Gaussian noise (grey levels),
+    so a still scene still gives frames that differ, as a real camera's do."""
     from omniact_cameras.mjpeg_server import MjpegServer
 
     made: list[Any] = []
 
-    def make(camera: str = "front", fps: float = 15.0, port: int = 0, width: int = W, height: int = H) -> Any:
-        srv = MjpegServer(lambda: world.render(camera, width, height), fps=fps, port=port).start()
+    def make(camera: str = "front", fps: float = 15.0, port: int = 0, width: int = W, height: int = H,
+             noise: float = 0.0) -> Any:
+        import numpy as np
+
+        rng = np.random.default_rng(0)
+
+        def render() -> Any:
+            image = world.render(camera, width, height)
+            if noise:
+                image = np.clip(image + rng.normal(0.0, noise, image.shape), 0, 255).astype(np.uint8)
+            return image
+
+        srv = MjpegServer(render, fps=fps, port=port).start()
         made.append(srv)
         return srv
 
@@ -136,3 +149,23 @@ def video_file(tmp_path: Path, world: Any) -> Path:
         out.write(cv2.cvtColor(noisy, cv2.COLOR_RGB2BGR))
     out.release()
     return path
+
+
+def sim_camera_model(world: Any, camera: str, width: int = W, height: int = H) -> Any:
+    """What a calibration of a sim camera would give: MuJoCo's pinhole (fovy,
+    centred) and its pose, turned to OpenCV's camera frame (y down, z forward);
+    the sim's world frame stands for the robot base frame."""
+    import math
+
+    import numpy as np
+
+    from omniact_cameras.calibration import CameraModel
+
+    m, d = world.model, world.data
+    cid = m.camera(camera).id
+    f = (height / 2) / math.tan(math.radians(float(m.cam_fovy[cid])) / 2)
+    rot = d.cam_xmat[cid].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])
+    ctb = np.eye(4)
+    ctb[:3, :3], ctb[:3, 3] = rot, d.cam_xpos[cid]
+    return CameraModel(width=width, height=height, camera_matrix=((f, 0, width / 2), (0, f, height / 2), (0, 0, 1)),
+                       camera_to_base=ctb.tolist())
