@@ -10,11 +10,14 @@ py=${PYTHON:-python3}
 
 log() { printf '[setup] %s\n' "$*" >&2; }
 
-# -- system packages (Mosquitto for the MQTT tests) ---------------------------
+# -- system packages (Mosquitto for the MQTT tests, FFmpeg and an RTSP server for the camera tests) --
 apt_pkgs=()
 command -v mosquitto >/dev/null 2>&1 || [ -x /usr/sbin/mosquitto ] || apt_pkgs+=(mosquitto)
 command -v espeak-ng >/dev/null 2>&1 || apt_pkgs+=(espeak-ng)
 command -v sox >/dev/null 2>&1 || apt_pkgs+=(sox)
+# The camera tests' RTSP chain: FFmpeg pushes H.264 to a small RTSP server.
+command -v ffmpeg >/dev/null 2>&1 || apt_pkgs+=(ffmpeg)
+[ -x /usr/bin/rtsp-server-perl ] || apt_pkgs+=(rtsp-server-perl)
 if [ ${#apt_pkgs[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     log "installing ${apt_pkgs[*]} (apt)"
@@ -22,7 +25,7 @@ if [ ${#apt_pkgs[@]} -gt 0 ]; then
     apt-get update -qq >/dev/null 2>&1 || true
     apt-get install -y -qq --no-install-recommends "${apt_pkgs[@]}" >/dev/null
   else
-    log "not root: install ${apt_pkgs[*]} yourself (the MQTT and speech tests are skipped without them)"
+    log "not root: install ${apt_pkgs[*]} yourself (the MQTT, speech and RTSP tests are skipped without them)"
   fi
 fi
 

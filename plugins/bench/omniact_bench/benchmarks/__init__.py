@@ -2,4 +2,4 @@
 the other modules (cases, trials, the planner scorer) are what they use."""
 
 #: The modules that ``omniact bench NAME`` runs.
-BENCHMARKS = ("memory", "monitor", "planner", "runtime", "tasks")
+BENCHMARKS = ("memory", "monitor", "monitor_stream", "planner", "runtime", "tasks")

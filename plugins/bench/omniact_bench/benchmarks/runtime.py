@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 HEAVY = ("torch", "lerobot", "mujoco", "cv2", "ur_rtde", "rtde_control", "rtde_receive", "paho", "numpy",
-         "amqtt", "sentence_transformers", "pocketsphinx", "llama_cpp")
+         "amqtt", "sentence_transformers", "pocketsphinx", "llama_cpp", "av", "pyrealsense2")
 
 DISCOVER_SCRIPT = r"""
 import json, sys, time
