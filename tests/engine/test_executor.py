@@ -142,6 +142,30 @@ def test_camera_loss_halts(rig: Any, make_step: Callable[..., Any], scripted: An
     assert "no camera frames" in out.result.data["monitor_error"] and "camera unplugged" in out.result.data["monitor_error"]
 
 
+def test_unseen_call_is_refused_or_started_as_configured(rig: Any, make_step: Callable[..., Any],
+                                                          scripted: Any) -> None:
+    rig["cam"].broken = True
+    with Executor(rig, monitor=scripted(), config=fast_config()) as ex:
+        out = ex.execute(make_step(("move", {"to": 3.0}))).outcomes[0]
+    assert out.result.code is ResultCode.UNAVAILABLE and "the monitor cannot see" in out.result.message
+    assert "camera unplugged" in out.result.message and rig["arm"].get_state().joints[0] == 0.0
+    with Executor(rig, monitor=scripted(), config=fast_config(refuse_unseen=False)) as ex:
+        out = ex.execute(make_step(("move", {"to": 3.0}))).outcomes[0]
+    assert out.result.code is ResultCode.PREEMPTED and "no camera frames" in out.result.data["monitor_error"]
+
+
+def test_a_failed_camera_leaves_no_stale_frame(rig: Any) -> None:
+    """The pump's latest frames never hold a picture from before a camera failed."""
+    from omniact_sdk.memory.sensory import SensoryBuffer
+    from omniact_sdk.engine.pump import FramePump
+
+    pump = FramePump({"cam": rig["cam"]}, SensoryBuffer(maxlen=8))
+    assert set(pump.capture()) == {"cam"} and set(pump.latest()[1]) == {"cam"}
+    rig["cam"].broken = True
+    assert pump.capture() == {} and pump.latest()[1] == {}
+    assert "camera unplugged" in pump.errors[-1]
+
+
 def test_emergency_stop_latches_and_refuses(rig: Any, make_step: Callable[..., Any], scripted: Any) -> None:
     with Executor(rig, monitor=scripted(), config=fast_config()) as ex:
         threading.Timer(0.3, ex.emergency_stop, args=("button pressed",)).start()

@@ -41,8 +41,10 @@ class CameraModeError(DeviceError, ValueError):
     """The camera does not deliver the configured mode (resolution, pixel format)."""
 
 
-class CameraFrozenError(DeviceFaultError):
-    """The camera keeps delivering the same image: the picture is not live."""
+class CameraFrozenError(DeviceFaultError, ConnectionError):
+    """The camera keeps delivering the same image: the picture is not live (a
+    fault of the camera, and, like a dropped link, no picture: skills that
+    read it answer UNAVAILABLE)."""
 
 
 class FrameSource(Protocol):

@@ -67,7 +67,7 @@ def test_frozen_stream_is_a_camera_fault(make_mjpeg: Callable[..., Any]) -> None
         assert _until(lambda: cam.status().state == "frozen", timeout=10)
         with pytest.raises(CameraFrozenError, match="frozen") as err:
             cam.read()
-        assert isinstance(err.value, DeviceFaultError)
+        assert isinstance(err.value, DeviceFaultError) and isinstance(err.value, ConnectionError)
         srv.freeze(False)
         assert _until(lambda: cam.status().state == "streaming", timeout=10)
         cam.read()

@@ -79,8 +79,8 @@ class _Link:
                      sim_time=frame.sim_time), dt
 
     def close(self) -> None:
+        self.server.close()  # first: the end of the stream lets the driver's blocked read return
         self.camera.shutdown()
-        self.server.close()
 
 
 def main(argv: Optional[list[str]] = None) -> int:
