@@ -89,7 +89,7 @@ class RtspChain:
             [FFMPEG, "-hide_banner", "-loglevel", "error", "-f", "mpjpeg", "-i", mjpeg_url, "-an", "-c:v", "libx264",
              "-preset", "ultrafast", "-tune", "zerolatency", "-g", "10", "-pix_fmt", "yuv420p", "-f", "rtsp",
              f"rtsp://127.0.0.1:{self.source_port}/cam"],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         time.sleep(1.0)  # the publisher's ANNOUNCE/RECORD before the first client
 
     def close(self) -> None:
@@ -101,8 +101,6 @@ class RtspChain:
                 except subprocess.TimeoutExpired:
                     p.kill()
                     p.wait()
-        if self.ffmpeg.stderr is not None:
-            self.ffmpeg.stderr.close()
 
 
 def _wait_port(port: int, timeout: float = 10.0) -> None:
