@@ -45,3 +45,21 @@ def test_password_is_not_printed() -> None:
 
     cam = StreamCamera({"url": "rtsp://admin:hunter2@127.0.0.1:9/live"}, name="gate")
     assert cam.describe_source() == "rtsp://admin:***@127.0.0.1:9/live"
+
+
+def test_example_deployment_builds_without_connecting() -> None:
+    """The example names all three drivers and a valid [settings.cameras]; building connects to nothing."""
+    from pathlib import Path
+
+    from omniact_cameras.scene import CamerasSettings
+    from omniact_sdk.config import load_deployment
+    from omniact_sdk.runtime import build_devices, plugin_host
+
+    path = Path(__file__).resolve().parents[3] / "examples" / "deployments" / "ur5e_desk_cameras.toml"
+    dep = load_deployment(str(path))
+    devices = build_devices(dep, plugin_host(dep))
+    assert {type(devices[n]).__name__ for n in ("front", "side", "wrist")} == {"UvcCamera", "StreamCamera",
+                                                                              "RealSenseCamera"}
+    assert all(d.state.value == "unconfigured" for d in devices.values())
+    views = CamerasSettings.model_validate(dep.settings["cameras"]).views
+    assert views["wrist"].role == "wrist" and views["front"].file == "front.yaml"
