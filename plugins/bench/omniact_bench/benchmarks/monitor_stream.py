@@ -5,7 +5,10 @@ the direct sim frames and on the same frames streamed as HTTP MJPEG (one
 loopback :class:`~omniact_cameras.mjpeg_server.MjpegServer` per camera, JPEG
 encoded) and read back through the ``cameras.stream`` driver (PyAV). The F1
 of both is reported side by side, with how far the streamed pixels are from
-the rendered ones and the publish-to-read latency of the link.
+the rendered ones and the publish-to-read latency of the link. The trials
+marked ``preempt`` also run live through the executor twice, watched through
+the sim's cameras and through MJPEG streams of them (``--no-live`` skips it):
+halts and preemption latency (perturbation onset to devices halted, sim time).
 
 Writes ``monitor_stream.json`` (``--quick``: ``monitor_stream_quick.json``;
 ``--set balanced20``: ``monitor_stream_balanced20.json``) and a ``_trials.csv``.
@@ -90,6 +93,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--trials", help="a trial file (JSON, see omniact_bench/benchmarks/monitor_cases.py)")
     p.add_argument("--limit", type=int, default=0, help="run only the first N trials")
     p.add_argument("--quality", type=int, default=90, help="JPEG quality of the stream (IP cameras: 70-95)")
+    p.add_argument("--rate", type=float, default=10.0, help="monitor rate of the live runs (Hz)")
+    p.add_argument("--no-live", action="store_true", help="skip the live preemption runs")
     p.add_argument("--out", default="benchmarks/results", help="results folder")
     args = p.parse_args(argv)
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -148,6 +153,20 @@ def main(argv: Optional[list[str]] = None) -> int:
     finally:
         for link in links.values():
             link.close()
+    live: dict[str, list[dict[str, Any]]] = {"direct": [], "mjpeg": []}
+    if not args.no_live:
+        for trial in [t for t in trials if t.preempt]:
+            for path in live:
+                servers: list[Any] = []
+                res = sim.run_live_trial(trial, ts.cameras, ts.width, ts.height, args.rate,
+                                         lambda cal: FastMonitor(cal),
+                                         camera_devices=None if path == "direct" else _streamed(ts, servers))
+                for srv in servers:
+                    srv.close()
+                res.update(id=trial.id, perturbation=(trial.perturbation or {}).get("kind", ""))
+                live[path].append(res)
+                print(f"  live {path:<6} {trial.id:>16} {res['perturbation'] or 'nominal':<16} {res['code']:<10} "
+                      f"anomaly={res['anomaly']} latency={_r(res['preemption_ms'], 1)} ms", flush=True)
     result = {
         "trials": len(rows),
         "monitors": {"fast_direct": _scores(rows, "direct"), "fast_mjpeg": _scores(rows, "mjpeg")},
@@ -157,6 +176,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         "frames_out_of_step": sum(link.out_of_step for link in links.values()),
         "pixel_mean_abs_diff": _r(float(np.mean(diffs)), 3) if diffs else None,
         "link_ms_median": _r(_pct(latency, 0.5), 2), "link_ms_p95": _r(_pct(latency, 0.95), 2),
+        "live": {path: _live_summary(runs) for path, runs in live.items()} if live["direct"] else None,
         "set": ts.name, "cameras": ts.cameras, "size": [ts.width, ts.height],
         "wall_s": round(time.perf_counter() - t_all, 1), "machine": f"{os.cpu_count()} cores",
     }
@@ -174,8 +194,47 @@ def main(argv: Optional[list[str]] = None) -> int:
     print(f"same verdict on {result['same_verdict']}/{len(rows)} trials; {len(latency)} frames streamed, pixels "
           f"{result['pixel_mean_abs_diff']} grey levels from the render on average; link median "
           f"{result['link_ms_median']} ms, p95 {result['link_ms_p95']} ms")
+    if result["live"]:
+        for path, summary in result["live"].items():
+            print(f"live {path:<6}: {summary['preempted']}; false preemptions {summary['false_preemptions']}; "
+                  f"preemption median {summary['preemption_ms_median']} ms, p95 {summary['preemption_ms_p95']} ms")
     print(f"wrote {out / fname}")
     return 0
+
+
+def _streamed(ts: Any, servers: list[Any]) -> Any:
+    """``camera_devices`` for a live run: each scene camera served as MJPEG at
+    15 fps and read through ``cameras.stream``."""
+    def make(world: Any) -> dict[str, Any]:
+        from omniact_cameras.mjpeg_server import MjpegServer
+        from omniact_cameras.stream import StreamCamera
+
+        devices = {}
+        for cam in ts.cameras:
+            srv = MjpegServer(lambda cam=cam: world.render(cam, ts.width, ts.height), fps=15.0).start()
+            servers.append(srv)
+            # A render of a still scene repeats exactly, unlike a sensor: no frozen-image check here.
+            dev = StreamCamera({"url": srv.url, "width": ts.width, "height": ts.height, "backend": "pyav",
+                                "freeze_after_s": 0}, name=cam)
+            dev.configure()
+            dev.activate()
+            devices[cam] = dev
+        return devices
+
+    return make
+
+
+def _live_summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    perturbed = [r for r in runs if r["perturbation"]]
+    nominal = [r for r in runs if not r["perturbation"]]
+    lat = [r["preemption_ms"] for r in perturbed if r["preempted"] and r["preemption_ms"] is not None]
+    early = [r for r in perturbed if r["preempted"] and r["preemption_ms"] is None]
+    return {"runs": len(runs),
+            "preempted": f"{len(lat)}/{len(perturbed)} perturbed live runs halted after the onset",
+            "false_preemptions": f"{sum(r['preempted'] for r in nominal)}/{len(nominal)} nominal, "
+                                 f"{len(early)}/{len(perturbed)} perturbed halted before the onset",
+            "preemption_ms_median": _r(_pct(lat, 0.5), 1), "preemption_ms_p95": _r(_pct(lat, 0.95), 1),
+            "codes": [r["code"] for r in runs]}
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -120,11 +120,14 @@ def open_loop_pick_and_place() -> Any:
 
 
 def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, rate_hz: float,
-                   monitor_factory: Any) -> dict[str, Any]:
+                   monitor_factory: Any, camera_devices: Any = None) -> dict[str, Any]:
     """One trial run live through the executor in real time (sim time follows
     wall time, so the monitor's wall-clock rate means what it says), with the
     open-loop skill. Returns the outcome and the preemption latency: the
-    perturbation's onset (sim time) to the devices halted (sim time)."""
+    perturbation's onset (sim time) to the devices halted (sim time).
+    ``camera_devices(world)``, if given, returns the active camera devices to
+    watch through instead of the sim's own (e.g. drivers reading a stream of
+    the world); they are shut down with the rest."""
     from omniact_sim_mujoco.perturb import Perturbation
     from omniact_sim_mujoco.world import SimWorld
 
@@ -132,8 +135,10 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
     from omniact_sdk.skills import SkillRegistry
 
     world = SimWorld.tabletop(trial.seed, realtime_factor=1.0)
-    devices = sim_rig(world, cameras, width, height)
+    devices = sim_rig(world, cameras if camera_devices is None else (), width, height)
     try:
+        if camera_devices is not None:
+            devices.update(camera_devices(world))
         cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
                                 width, height)
         condition_world(world, trial.lighting, trial.camera_noise)
