@@ -42,8 +42,26 @@ vpy="$venv/bin/python"
 stamp="$venv/.omniact-installed"
 shopt -s nullglob
 want=$(cat pyproject.toml plugins/*/pyproject.toml scripts/setup.sh | sha256sum | cut -d" " -f1)
+install_home_assistant() {
+  # Home Assistant for the web tools' home_state tests: a venv of its own (HA pins its own
+  # dependencies), about 3-5 minutes and 480 MB once. OMNIACT_SKIP_HA=1 skips it; a failed
+  # install is only a warning (those tests then skip and say why).
+  local ha="$root/.venv-ha"
+  [ "${OMNIACT_SKIP_HA:-0}" = 1 ] && return 0
+  [ -f "$ha/.omniact-ha-installed" ] && return 0
+  log "installing Home Assistant into $ha (once)"
+  rm -rf "$ha"
+  if "$vpy" -m omniact_web_tools.testing.home_assistant install "$ha" >/dev/null; then
+    touch "$ha/.omniact-ha-installed"
+  else
+    rm -rf "$ha"
+    log "Home Assistant could not be installed: its tests will skip"
+  fi
+}
+
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
   log "environment up to date ($venv)"
+  install_home_assistant
   exit 0
 fi
 
@@ -64,4 +82,5 @@ done
 log "installing ${targets[*]}"
 "$vpy" -m pip install -q --no-build-isolation "${targets[@]}"
 echo "$want" > "$stamp"
+install_home_assistant
 log "done: $venv"

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Optional
 
 from omniact_sdk.actions import ResultCode
+from omniact_sdk.call_scope import check_may_act
 
 from .client import MqttConnection
 from .devices import DeviceSpec
@@ -300,6 +301,9 @@ class MqttHub:
             return done(ResultCode.UNAVAILABLE, f"{spec.name} is offline ({why})")
         _, seq0 = directory.snapshot(spec.uid)
         assert self._conn is not None
+        # A thread left behind by a call the executor already reported (timed out, cancelled)
+        # sends nothing: a retry must not find the command done twice.
+        check_may_act(f"{spec.name}: MQTT command")
         for topic, payload in publishes:
             data = payload if isinstance(payload, (str, bytes)) else json.dumps(payload)
             try:

@@ -109,3 +109,18 @@ def test_mosquitto_broker_does_not_start_on_a_port_another_broker_holds():
         other.bind(("127.0.0.1", 0))
         other.listen()
         _refused(other.getsockname()[1])
+
+
+def test_a_call_already_reported_sends_no_mqtt_command(broker_url, topics, home, make_ctx, settings_for, call):
+    """A skill thread left behind by a call the executor reported (timed out) must not
+    switch the light late: the command is refused before anything is published."""
+    from omniact_sdk.call_scope import CallScope, bound_scope
+    from omniact_sdk.errors import CallAlreadyReported
+
+    ctx = make_ctx(settings_for(broker_url, topics))
+    assert call(ctx, "control_light", device="living room light", action="off").code is ResultCode.OK
+    scope = CallScope("control_light")
+    scope.close("TIMEOUT")
+    with bound_scope(scope), pytest.raises(CallAlreadyReported):
+        call(ctx, "control_light", device="living room light", action="on")
+    assert home["living room light"].state["state"] == "OFF"  # the late command never reached the light

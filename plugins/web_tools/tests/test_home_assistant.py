@@ -2,10 +2,10 @@
 with the demo integration and onboarding by API; and the simulated household's
 MQTT discovery payloads on a real Mosquitto, read back as Home Assistant entities.
 
-Home Assistant is heavy (about 3 minutes and 480 MB to install), so it is not in
-the default setup: the module is skipped unless a Python with ``homeassistant``
-is found (``OMNIACT_HA_PYTHON``, or ``.venv-ha/bin/python`` in the repository).
-docs/web_tools.md has the install command.
+Home Assistant is heavy (about 3 minutes and 480 MB to install): ``scripts/setup.sh``
+installs it once into ``.venv-ha`` (``OMNIACT_SKIP_HA=1`` leaves it out). The module
+is skipped unless a Python with ``homeassistant`` is found (``OMNIACT_HA_PYTHON``,
+or ``.venv-ha/bin/python`` in the repository); docs/web_tools.md has the command.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ REPO = Path(__file__).resolve().parents[3]
 HA_PYTHON = os.environ.get("OMNIACT_HA_PYTHON") or str(REPO / ".venv-ha" / "bin" / "python")
 pytestmark = pytest.mark.skipif(
     not Path(HA_PYTHON).exists(),
-    reason="Home Assistant is not installed (heavy, not in the default setup): "
+    reason="Home Assistant is not installed (scripts/setup.sh failed to, or OMNIACT_SKIP_HA=1): "
            ".venv/bin/python -m omniact_web_tools.testing.home_assistant install .venv-ha "
            "(about 3 min, 480 MB), or set OMNIACT_HA_PYTHON")
 

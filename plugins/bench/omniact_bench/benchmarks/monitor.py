@@ -103,6 +103,12 @@ def main(argv: Optional[list[str]] = None) -> int:
     except ImportError as exc:  # pragma: no cover - message for users without the plugin
         print(f"the monitor benchmark needs the MuJoCo plugin: pip install -e plugins/sim_mujoco ({exc})")
         return 2
+    try:
+        import cv2  # noqa: F401  (the fast pixel tier; without it every check would fail and F1 read 0)
+    except ImportError:
+        print("omniact bench monitor: the fast pixel monitor needs OpenCV: "
+              "pip install 'omniact-sdk[cv]' (opencv-python-headless)", file=sys.stderr)
+        return 2
     ts, fname = _select(args)
     trials = ts.trials[: args.limit] if args.limit else ts.trials
     monitors = _monitors(args)
