@@ -6,6 +6,7 @@ real ``omniact`` command in a subprocess."""
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -161,7 +162,20 @@ def probe_site(tmp_path: Path) -> Path:
 def cli_env(site: Path) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith("OMNIACT_")}
     env["PYTHONPATH"] = os.pathsep.join([str(site), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env["PYTHONFAULTHANDLER"] = "1"  # a child that hangs prints every thread's stack on SIGABRT
     return env
+
+
+def finish(proc: "subprocess.Popen[str]", timeout: float) -> tuple[str, str]:
+    """``proc.communicate(timeout)``; a child still running then is aborted, and the
+    failure shows where each of its threads was (faulthandler), not just "timed out"."""
+    try:
+        return proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGABRT)
+        out, err = proc.communicate(timeout=30)
+        raise AssertionError(f"omniact did not exit within {timeout:g} s; its threads:\n{err[-6000:]}\n"
+                             f"stdout:\n{out[-2000:]}") from None
 
 
 def omniact(*args: str, site: Path, **kw: object) -> "subprocess.Popen[str]":

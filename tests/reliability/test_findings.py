@@ -28,7 +28,7 @@ from omniact_sdk.runtime import Runtime, StartupError
 from omniact_sdk.skills import Skill, SkillParams, SkillRegistry
 from omniact_sdk.validation import StepValidationError
 
-from .conftest import omniact
+from .conftest import finish, omniact
 
 
 def test_terminal_output_shows_escape_sequences_instead_of_obeying_them() -> None:
@@ -117,7 +117,10 @@ def test_omniact_run_memory_override_on_a_sqlite_deployment(tmp_path: Path, prob
     config = _deployment(tmp_path, [{"action": "speak", "parameters": {"message": "hi"}}])
     proc = omniact("run", "probe", "--no-monitor", "--memory", "memory", "--planner", "scripted", "--config",
                    str(config), "--runs-dir", str(tmp_path / "runs"), site=probe_site)
-    out, err = proc.communicate(timeout=60)
+    # Once, on a clean-clone CI run with three other jobs on the machine, this child printed its
+    # run folder and then did not exit within 60 s; it never did again in 15 runs under load.
+    # A hang now fails with the child's thread stacks.
+    out, err = finish(proc, timeout=120)
     assert proc.returncode == 0, err
     assert not (tmp_path / "memory.db").exists()
 
