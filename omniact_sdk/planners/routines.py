@@ -123,27 +123,13 @@ def _calls_of(body: str, parser: "SemanticParser", trigger: Any = None) -> list[
     if calls:
         return calls
     places = [e for m in parser.linker.find(tokens(body)) for e in m.entries if e.key in ("places", "furniture")]
-    drive = _drive_skill(parser)
+    drive = parser.drive_skill()
     if places and drive is not None:
         place = places[0]
         target = place.canonical if place.key == "places" else parser.located.get(place.canonical, "")
         if target:
-            return [(drive[0], {drive[1]: target})]
+            return [(drive[0].name, {drive[1]: target})]
     return []
-
-
-def _drive_skill(parser: "SemanticParser") -> Optional[tuple[str, str]]:
-    """The skill that moves the robot to a named place, and its place parameter."""
-    from ..actions import ActionType
-
-    for name, fields in parser.fields.items():
-        skill = parser.registry.get(name)
-        if skill is None or ActionType(skill.action_type) is not ActionType.ACT:
-            continue
-        for slot, spec in fields.items():
-            if "places" in spec.vocabulary:
-                return name, slot
-    return None
 
 
 def match_routine(request: str, routines: Sequence[Rule], similar: Callable[[str, str], float], *,

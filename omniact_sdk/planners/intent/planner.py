@@ -212,11 +212,10 @@ class IntentPlanner:
         """A look at something in the home needs the base there first."""
         if semantic is None or ActionType(bound.skill.action_type) is not ActionType.SENSE:
             return
-        drive = next((s for s in registry if ActionType(s.action_type) is ActionType.ACT
-                      and any("places" in f.vocabulary for f in semantic.fields[s.name].values())), None)
-        if drive is None:
+        found = semantic.drive_skill()
+        if found is None:
             return
-        slot = next(n for n, f in semantic.fields[drive.name].items() if "places" in f.vocabulary)
+        drive, slot = found
         place, explicit = needs_drive(bound.call.parameters, bound.clause, semantic)
         if not place:
             return

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 
+from ...actions import ActionType
 from ...nlu.entities import EntityLinker, Mention, names_of, tokens
 from ...nlu.lexicon import (DAY_WORDS, DETERMINERS, ENUM_WORDS, FILLERS, PEOPLE, SOURCE_PREPS, TARGET_PREPS,
                             drop_filler_phrases)
@@ -386,6 +387,16 @@ class SemanticParser:
         self._by_length: dict[int, list[str]] = {}
         self.options = {k: [o.strip() for o in v.split(";") if o.strip()]
                         for k, v in _pairs(self.world.get("options", [])).items()}
+
+    def drive_skill(self) -> Optional[tuple["Skill", str]]:
+        """The skill that moves the robot to a named place, and its place parameter."""
+        for skill in self.registry:
+            if ActionType(skill.action_type) is not ActionType.ACT:
+                continue
+            slot = next((n for n, f in self.fields[skill.name].items() if "places" in f.vocabulary), None)
+            if slot is not None:
+                return skill, slot
+        return None
 
     def plausible_wildcards(self, match: ClauseMatch) -> bool:
         """A template's free-text value for a closed slot must be one the slot's
