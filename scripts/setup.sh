@@ -79,6 +79,18 @@ PY
 )
   if [ -n "$extras" ]; then targets+=(-e "${dir%/}[$extras]"); else targets+=(-e "${dir%/}"); fi
 done
+# torch, for the learned policy and the monitor's learned verdict model: the CPU build.
+# A plain `torch` from PyPI is a CUDA build of several GB; on this kind of machine
+# torch==2.13.0 is the CPU wheel in pip's find-links. Installed first so that every
+# extra that asks for torch finds it satisfied. OMNIACT_SKIP_TORCH=1 skips it
+# (those tests then skip and say why).
+install_torch_cpu() {
+  [ "${OMNIACT_SKIP_TORCH:-0}" = 1 ] && return 0
+  "$vpy" -c "import torch" >/dev/null 2>&1 && return 0
+  log "installing torch==${OMNIACT_TORCH_VERSION:-2.13.0} (CPU)"
+  "$vpy" -m pip install -q "torch==${OMNIACT_TORCH_VERSION:-2.13.0}" || log "torch could not be installed: the learned-model tests will skip"
+}
+install_torch_cpu
 log "installing ${targets[*]}"
 "$vpy" -m pip install -q --no-build-isolation "${targets[@]}"
 echo "$want" > "$stamp"
