@@ -51,6 +51,18 @@ class SendAgentMessage(Skill):
     action_type = ActionType.TALK
     domain = Domain.CYBER
     Params = AgentMessageParams
+    # The agent nouns stay outside <...>: they are the skill's own words, evidence that a
+    # message is for a machine ("tell the kitchen robot that ...") and not for a person.
+    examples = (
+        'send a message to the <cleaning> robot saying <the kitchen is free>',
+        'tell the <delivery> robot that <the parcel is ready>',
+        'let the arm agent know that <the tray is loaded>',
+        'message the <kitchen> bot saying <dinner starts at six>',
+    )
+    sentences = (
+        "send [a] message to {recipient} (saying|that) {message}",
+        "message {recipient} (saying|that) {message}",
+    )
 
     def execute(self, params: AgentMessageParams, ctx: SkillContext) -> SkillResult:
         payload = {"message": params.message, "recipient": params.recipient}

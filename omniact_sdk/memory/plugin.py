@@ -6,9 +6,11 @@ Import stays cheap: stores are imported inside their factories.
 
 from __future__ import annotations
 
+import re
+
 from typing import Any, Callable
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from ..actions import ActionType, Domain, ResultCode, SkillResult
 from ..plugins import hookimpl
@@ -59,6 +61,29 @@ class StoreMemoryParams(SkillParams):
             raise ValueError("content must not be blank")
         return v.strip()
 
+    @model_validator(mode="after")
+    def _category_from_content(self) -> "StoreMemoryParams":
+        if "category" not in self.model_fields_set or self.category is None:
+            self.category = category_of(self.content)
+        return self
+
+
+_FORBIDDEN = re.compile(r"\ballerg|\b(?:can't|cannot|can not|don't|do not|never|mustn't|shouldn't|isn't allowed to)\s+"
+                        r"(?:eat|drink|have|take|be given)\b", re.I)
+_LIKES = re.compile(r"\b(?:prefers?|likes?|loves?|enjoys?|favou?rite|rather)\b", re.I)
+_RULE = re.compile(r"^\s*(?:always|never|from now on|whenever|every time|don't ever)\b|\b(?:always|never)\b", re.I)
+
+
+def category_of(content: str) -> Category:
+    """The category a stored sentence's own words give, when no one named one."""
+    if _FORBIDDEN.search(content):
+        return Category.FORBIDDEN_ITEM
+    if _RULE.search(content):
+        return Category.DECISION_RULE
+    if _LIKES.search(content):
+        return Category.SOFT_PREFERENCE
+    return Category.FACT
+
 
 class StoreMemory(Skill):
     """Store a durable user preference or operational fact in long-term memory,
@@ -77,15 +102,11 @@ class StoreMemory(Skill):
         "don't forget that <guests arrive on Friday>",
         'from now on <always ask before playing music>',
     )
+    # The content keeps the user's words ("I don't drink coffee after 3pm", not "coffee after
+    # 3pm"); the category follows from them when the caller gives none (StoreMemoryParams).
     sentences = (
         "(remember|note|keep in mind) [that] {content}",
-        "(remember|note) [that] I (prefer|like|love) {content}|category=soft_preference",
-        "(remember|note) [that] I (can't|cannot|don't|do not|never) (eat|drink|have|take) {content}"
-        "|category=forbidden_item",
-        "(remember|note) [that] I am allergic to {content}|category=forbidden_item",
-        "(from now on|always) {content}|category=decision_rule",
-        "(I|we) (prefer|like) {content}|category=soft_preference",
-        "I('m| am) allergic to {content}|category=forbidden_item",
+        "from now on {content}",
     )
 
     def execute(self, params: StoreMemoryParams, ctx: SkillContext) -> SkillResult:

@@ -5,7 +5,7 @@ values, day words. Deployment names come from the world, never from here."""
 from __future__ import annotations
 
 FILLERS = frozenset("""uh um erm er hmm ok okay hey hi hello yo please pls plz thanks thank thx cheers kindly
-just quickly real quick maybe perhaps actually basically oh well so alright right sir robot buddy mate dear
+just quickly real quick maybe perhaps actually basically oh well so alright right sir buddy mate dear
 ugh phew whew wow oops gosh jeez argh meh yikes sigh brr brrr""".split())
 
 #: Set phrases that carry no request ("what is MQTT, *in a nutshell*?"); dropped like fillers.

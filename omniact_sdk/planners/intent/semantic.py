@@ -27,7 +27,7 @@ import logging
 import os
 import re
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 
@@ -65,13 +65,14 @@ have has had having once around instead anything something way bump crank ever m
 FREE_TEXT_MARKERS: dict[str, tuple[str, ...]] = {
     "location": ("in", "for", "at", "around", "near"),
     "timezone": ("in", "for", "at"),
-    "message": ("saying", "that", "say", "says", "with", "telling"),
+    "message": ("saying", "that", "say", "says", "with", "telling", "know"),
     "query": ("for", "about", "on", "up"),
     "title": ("about", "on", "of", "for", "is", "are", "was"),
     "content": ("that", "remember", "note", "mind", "on"),
     "topic": ("to", "on"),
     "track": ("track", "song"),
     "option_text": ("to", "into", "on"),
+    "recipient": ("to", "tell", "message", "ask", "let", "inform"),
 }
 QUESTION_OPENERS = frozenset("is are was were does do did has have where what which how when who whats wheres "
                              "hows".split())
@@ -85,7 +86,14 @@ MASK = "something"
 #: Free-text parameters that take any words; other short ones take only words the
 #: skill itself uses (its examples, templates, description): "music", "tech".
 OPEN_TEXT = frozenset({"query", "message", "content", "title", "location", "timezone", "track", "item", "name",
-                       "entity_id", "tracking_number", "text", "note", "option_text"})
+                       "entity_id", "tracking_number", "text", "note", "option_text", "recipient"})
+#: Free-text values that are whole statements: their subject and negation are meaning
+#: ("I don't drink coffee after 3pm" is not "drink coffee after 3pm").
+STATEMENTS = frozenset({"content", "message"})
+STATEMENT_HEADS = frozenset("i we you he she they it my our your his her their no not never don't dont "
+                            "can't cant cannot won't doesn't didn't isn't aren't".split())
+#: Free-text names whose head noun is a word of the skill itself ("the kitchen robot").
+HEADED_NAMES = frozenset({"recipient"})
 #: Free-text places a later "there" can refer back to.
 PLACE_SLOTS = ("location", "timezone")
 TIME_SLOTS = frozenset({"start", "end", "day", "date", "when"})
@@ -225,14 +233,16 @@ class MeaningIndex:
             found = list(FREE_TEXT_MARKERS.get(param, ()))
             s = next((x for x in self.registry if x.name == skill), None)
             if s is not None:
+                found.extend(str(w).lower() for w in _properties(s).get(param, {}).get("introduced_by", ()))
                 for raw in s.sentences:
                     template = split_fixed(raw)[0]
                     for m in re.finditer(r"(\w+)\]?\s*\{" + re.escape(param) + r"\}", template):
                         found.append(m.group(1).lower())
                     for m in re.finditer(r"\(([^()]*)\)\s*\{" + re.escape(param) + r"\}", template):
                         found.extend(w.strip().split()[-1].lower() for w in m.group(1).split("|") if w.strip())
-                free = [n for n, f in skill_fields(s).items() if f.kind == "text" and not f.vocabulary]
-                if free == [param] or (param in free and len(free) == 1):
+                # Words before "<" belong to the one open value; with two ("to <whom> saying <what>") they are ambiguous.
+                free = [n for n, f in skill_fields(s).items() if f.kind == "text" and (not f.vocabulary or n in OPEN_TEXT)]
+                if free == [param]:
                     for raw in s.examples:
                         for m in re.finditer(r"(\w+)\s*<", raw):
                             found.append(m.group(1).lower())
@@ -374,7 +384,10 @@ class SemanticParser:
         self.weak_text_score = weak_text_score
         self.index = index or MeaningIndex(registry, encoder)
         self.linker = EntityLinker(self.world, keys=[k for k in self.world if k not in ("located", "options")])
-        self.fields = {s.name: skill_fields(s) for s in registry}
+        # A name slot whose lists this world leaves empty ("recipient": no agents known) takes
+        # any words, like free text: otherwise its skill could never be planned.
+        self.fields = {s.name: {n: _open_if_unnamed(f, self.world) for n, f in skill_fields(s).items()}
+                       for s in registry}
         self.vocab = {name: {n: resolve_vocabulary(f.vocabulary, self.world) for n, f in fs.items()}
                       for name, fs in self.fields.items()}
         self.excluded = {name: {n: excluded_names(f.vocabulary, self.world) for n, f in fs.items()}
@@ -1068,10 +1081,10 @@ class SemanticParser:
         # Words no other slot explains, in order: the value of the free-text slot(s).
         content = [i for i, t in enumerate(toks) if i not in f.used and t not in FILLERS]
         # Trim the skill's own words and function words from both ends.
-        def trim(idx: list[int]) -> list[int]:
-            while idx and (toks[idx[0]] in STOPWORDS or toks[idx[0]] in cue):
+        def trim(idx: list[int], own: set[str] = cue, keep: frozenset[str] = frozenset()) -> list[int]:
+            while idx and toks[idx[0]] not in keep and (toks[idx[0]] in STOPWORDS or toks[idx[0]] in own):
                 idx = idx[1:]
-            while idx and (toks[idx[-1]] in STOPWORDS or toks[idx[-1]] in cue):
+            while idx and (toks[idx[-1]] in STOPWORDS or toks[idx[-1]] in own):
                 idx = idx[:-1]
             return idx
 
@@ -1102,14 +1115,16 @@ class SemanticParser:
                                 if run and j != run[-1] + 1:
                                     break
                                 run.append(j)
-                            span = trim(run)
+                            # A name keeps the skill's own head noun: "the kitchen robot".
+                            span = trim(run, set() if spec.name in HEADED_NAMES else cue,
+                                        STATEMENT_HEADS if spec.name in STATEMENTS else frozenset())
                             if span and spec.name in ("location", "timezone"):  # a place is no day or number
                                 span = [j for j in span if toks[j] not in DAY_WORDS and toks[j] not in STOPWORDS
                                         and not _is_number_word(toks[j]) and toks[j] != "%"]
                             if span:
                                 break
                 else:
-                    span = trim(content)
+                    span = trim(content, cue, STATEMENT_HEADS if spec.name in STATEMENTS else frozenset())
             if span and spec.name in OPEN_TEXT and not self._introduced(skill, spec.name, toks, span[0]):
                 span = []  # "grab the watering can" is not a checklist name: nothing of the skill leads to it
             if span:
@@ -1185,6 +1200,14 @@ def parse_has_verb(toks: Sequence[str], index: MeaningIndex, skill: str) -> bool
 
 
 _PROPS: "weakref.WeakKeyDictionary[type, dict[str, Any]]" = weakref.WeakKeyDictionary()
+
+
+def _open_if_unnamed(spec: FieldSpec, world: Mapping[str, Sequence[str]]) -> FieldSpec:
+    if spec.kind != "text" or not spec.vocabulary:
+        return spec
+    if any(world.get(key) for key in resolve_vocabulary(spec.vocabulary, world)):
+        return spec
+    return replace(spec, vocabulary=())
 
 
 def _properties(skill: "Skill") -> dict[str, Any]:

@@ -362,11 +362,15 @@ _CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")
 
 
 #: Addressing the robot first ("Arm, take the mug ...", "hey robot: lights off").
-_VOCATIVE = re.compile(r"^(?:(?:hey|hi|ok|okay|yo)\s+)?(?:robot|arm|assistant|buddy|omniact)\s*[,!:;.]+\s*", re.I)
+# "robot" is no filler word ("tell the kitchen robot that ..."): only an address to it is dropped.
+_VOCATIVE = re.compile(r"^(?:(?:hey|hi|ok|okay|yo)\s+(?:robot|arm|assistant|buddy|omniact)\b\s*[,!:;.]*|"
+                       r"(?:robot|arm|assistant|buddy|omniact)\s*[,!:;.]+|"
+                       r"(?:robot|assistant|omniact)\s+(?!(?:arm|agent|[a-z0-9])\b))\s*", re.I)
+_VOCATIVE_END = re.compile(r",\s*(?:robot|buddy)\s*([.!?]*)\s*$", re.I)
 
 
 def clean_request(request: str) -> str:
     """Control characters out, whitespace collapsed, a leading address to the
     robot dropped; "" when nothing is left."""
     text = " ".join(_CONTROL.sub(" ", request or "").split())
-    return _VOCATIVE.sub("", text, count=1)
+    return _VOCATIVE_END.sub(r"\1", _VOCATIVE.sub("", text, count=1))
