@@ -17,7 +17,7 @@ from . import __version__
 from .errors import OmniActError
 
 # Shown first, in this order; any other command follows, sorted.
-_ORDER = ("run", "demo", "plan", "plugins", "skills", "bench", "report")
+_ORDER = ("run", "demo", "serve", "plan", "check", "plugins", "drivers", "skills", "bench", "report")
 log = logging.getLogger("omniact.cli")
 
 

@@ -40,7 +40,10 @@ else:  # pragma: no cover
 
 M = TypeVar("M", bound=BaseModel)
 
-__all__ = ["Deployment", "DeviceEntry", "load_deployment", "named_deployment", "parse_deployment", "section"]
+#: ``[monitor] name = "none"``: physical calls run without visual supervision (a camera-less deployment).
+NO_MONITOR = "none"
+
+__all__ = ["NO_MONITOR", "Deployment", "DeviceEntry", "load_deployment", "named_deployment", "parse_deployment", "section"]
 
 
 class _Closed(BaseModel):
@@ -80,7 +83,8 @@ class Deployment(_Closed):
     devices: dict[str, DeviceEntry] = Field(default_factory=dict)
     settings: dict[str, dict[str, Any]] = Field(default_factory=dict)
     planner: ComponentSection = Field(default_factory=lambda: ComponentSection(name="intent"))
-    monitor: ComponentSection = Field(default_factory=lambda: ComponentSection(name="fast"))
+    monitor: ComponentSection = Field(default_factory=lambda: ComponentSection(name="fast"),
+                                      description='the monitor; name = "none" for no visual supervision')
     memory: MemorySection = Field(default_factory=MemorySection)
     source: Optional[str] = Field(default=None, exclude=True)
 

@@ -213,9 +213,14 @@ class Runtime:
 
     def make_monitor(self, name: Optional[str] = None, **options: Any) -> Any:
         """The deployment's monitor. A monitor whose factory takes a ``calibration``
-        keyword gets the one a plugin provides, unless the options give their own."""
+        keyword gets the one a plugin provides, unless the options give their own.
+        ``name = "none"`` gives None: no monitor."""
+        from .config import NO_MONITOR
+
         section = self.deployment.monitor
         name = name or section.name
+        if name == NO_MONITOR:
+            return None
         table = self.host.monitors()
         opts = {**section.options, **options}
         if name in table and "calibration" not in opts and _takes(table[name], "calibration"):

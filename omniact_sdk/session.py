@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Optional
 
 from .agent import Agent, AgentEvent, RunResult
-from .config import Deployment, section
+from .config import NO_MONITOR, Deployment, section
 from .runtime import Runtime
 from .trace import RunTrace, new_run_dir
 
@@ -32,7 +32,7 @@ class Session:
 
     ``planner``: a planner object or a registered planner name; ``monitor``:
     ``False`` runs physical calls without visual supervision (the no-monitor
-    baseline); ``memory``: keyword overrides for :meth:`Runtime.make_memory`
+    baseline), as does ``[monitor] name = "none"`` in the deployment file; ``memory``: keyword overrides for :meth:`Runtime.make_memory`
     (e.g. ``backend="memory"``); ``runs_root``: where run folders go.
     """
 
@@ -42,7 +42,7 @@ class Session:
                  runtime: Optional[Runtime] = None) -> None:
         self.deployment = deployment
         self._planner_arg = planner
-        self._monitor_on = monitor
+        self._monitor_on = monitor and deployment.monitor.name != NO_MONITOR
         self._memory_overrides = dict(memory or {})
         self.runs_root = Path(runs_root) if runs_root is not None else None
         self.on_event = on_event
@@ -76,14 +76,22 @@ class Session:
             raise
         return self
 
+    @property
+    def monitored(self) -> bool:
+        """Whether physical calls are watched and verified by a monitor."""
+        return self._monitor_on
+
     def handle(self, request: str, *, task_id: Optional[str] = None,
-               config: Optional[dict[str, Any]] = None) -> RunResult:
-        """Run one request to the end, traced to a fresh run folder."""
+               config: Optional[dict[str, Any]] = None, run_dir: Optional[Path] = None,
+               on_step: Optional[Callable[[dict[str, Any]], None]] = None) -> RunResult:
+        """Run one request to the end, traced to a fresh run folder (``run_dir``
+        if given, which a caller such as ``omniact serve`` names up front);
+        ``on_step`` gets each step record as it is written to ``steps.jsonl``."""
         if self.agent is None or self.executor is None:
             raise RuntimeError("call start() (or use the session as a context manager) first")
-        run_dir = new_run_dir(request, root=self.runs_root)
+        run_dir = run_dir if run_dir is not None else new_run_dir(request, root=self.runs_root)
         self.executor.config = self.executor.config.model_copy(update={"frames_dir": str(run_dir / "frames")})
-        trace = RunTrace(run_dir, request, task_id=task_id, config={
+        trace = RunTrace(run_dir, request, task_id=task_id, on_step=on_step, config={
             "deployment": self.deployment.name, "planner": getattr(self.planner, "name", type(self.planner).__name__),
             "monitor": self._monitor_on, **(config or {}),
         })

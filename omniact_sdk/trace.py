@@ -15,7 +15,7 @@ import re
 import time
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional, Union
+from typing import TYPE_CHECKING, Any, Callable, Optional, Union
 
 if TYPE_CHECKING:
     from .actions import PlannerStep, StepFeedback
@@ -59,8 +59,9 @@ class RunTrace:
     run that crashes still leaves a readable trace."""
 
     def __init__(self, run_dir: Path, request: str, *, config: Optional[dict[str, Any]] = None,
-                 task_id: Optional[str] = None) -> None:
+                 task_id: Optional[str] = None, on_step: Optional[Callable[[dict[str, Any]], None]] = None) -> None:
         self.dir = Path(run_dir)
+        self.on_step = on_step  # a live view (omniact serve's event stream) of each record as written
         (self.dir / "frames").mkdir(parents=True, exist_ok=True)
         self.started = time.time()
         self.meta: dict[str, Any] = {
@@ -103,6 +104,8 @@ class RunTrace:
         self._steps.flush()
         self.meta["steps"] = step_number
         self._write_meta()
+        if self.on_step is not None:
+            self.on_step(record)
 
     def _relative_frames(self, outcome: dict[str, Any]) -> dict[str, Any]:
         # Frames the executor wrote into this run folder are referenced relative to it,

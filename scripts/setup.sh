@@ -21,6 +21,9 @@ command -v sox >/dev/null 2>&1 || apt_pkgs+=(sox)
 # The camera tests' RTSP chain: FFmpeg pushes H.264 to a small RTSP server.
 command -v ffmpeg >/dev/null 2>&1 || apt_pkgs+=(ffmpeg)
 [ -x /usr/bin/rtsp-server-perl ] || apt_pkgs+=(rtsp-server-perl)
+# The web console test of `omniact serve`: Debian's chromium and its WebDriver (Selenium drives them).
+command -v chromium >/dev/null 2>&1 || apt_pkgs+=(chromium)
+command -v chromedriver >/dev/null 2>&1 || apt_pkgs+=(chromium-driver)
 if [ ${#apt_pkgs[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     log "installing ${apt_pkgs[*]} (apt)"
@@ -28,7 +31,7 @@ if [ ${#apt_pkgs[@]} -gt 0 ]; then
     apt-get update -qq >/dev/null 2>&1 || true
     apt-get install -y -qq --no-install-recommends "${apt_pkgs[@]}" >/dev/null
   else
-    log "not root: install ${apt_pkgs[*]} yourself (the MQTT, speech and RTSP tests are skipped without them)"
+    log "not root: install ${apt_pkgs[*]} yourself (the MQTT, speech, RTSP and console tests are skipped without them)"
   fi
 fi
 
@@ -67,7 +70,7 @@ fi
 
 log "installing build tools"
 "$vpy" -m pip install -q --upgrade pip setuptools wheel
-targets=(-e ".[test,cv,speech,nlu]")
+targets=(-e ".[test,cv,speech,nlu,serve]")
 for dir in plugins/*/; do
   [ -f "$dir/pyproject.toml" ] || continue
   extras=$("$vpy" - "$dir/pyproject.toml" <<'PY'

@@ -544,6 +544,18 @@ class HierarchicalMemory:
             added += len(self._reflections) > before
         return added
 
+    def forget_reflection(self, reflection_id: int) -> bool:
+        """Deactivate one active reflection (an administrator's delete: ``omniact
+        serve``'s ``DELETE /v1/memory/reflections/ID``); False if none is active
+        under that id. The row stays in the store, inactive, as a revoked rule does."""
+        with self._lock:
+            if reflection_id not in self._reflection_records:
+                return False
+            with self.store.transaction():
+                self.store.update_reflection(reflection_id, active=False)
+            self._drop_reflection_item(reflection_id)
+            return True
+
     def reflections(self, kind: Union[ReflectionKind, str, None] = None) -> list[ReflectionRecord]:
         """Active reflections, oldest first."""
         with self._lock:

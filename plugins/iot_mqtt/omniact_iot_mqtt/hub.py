@@ -156,6 +156,29 @@ class MqttHub:
                 self._synced_at = time.monotonic()
         return None
 
+    def health(self, timeout: float) -> Optional[str]:
+        """None if the broker answers a round trip now, else why not. Unlike
+        :meth:`ready`, this asks every time: a frozen broker keeps the TCP
+        connection open (``connected`` stays true) but answers nothing.
+        ``omniact serve``'s readiness calls it (a resource's ``health``)."""
+        if self._conn is None:
+            return self.last_error()
+        if not self._conn.connected:
+            return self.last_error() or f"not connected to {self.url}"
+        if not self._conn.barrier(timeout):
+            return f"broker {self.url} did not answer a round trip within {timeout:g} s"
+        return None
+
+    def device_report(self) -> list[dict[str, Any]]:
+        """Every discovered device with its availability and last known state
+        (``omniact serve``'s ``/v1/devices``)."""
+        out = []
+        for spec in self.directory.devices():
+            state, _ = self.directory.snapshot(spec.uid)
+            out.append({"name": spec.name, "kind": spec.kind, "protocol": spec.protocol,
+                        "available": self.directory.is_available(spec), "state": state})
+        return out
+
     def settling(self, window: float = 2.0) -> bool:
         """True shortly after a (re)connect, while late announcements may still come."""
         return time.monotonic() - self._synced_at < window
