@@ -164,6 +164,35 @@ class Agent:
                 return frame
         return None
 
+    # -- one call from outside the loop -------------------------------------------
+    def call(self, action: str, parameters: Optional[dict[str, Any]] = None) -> StepFeedback:
+        """One skill call that a client other than the planner chose (an MCP
+        client through ``omniact mcp serve``), through the same gates as a
+        planner's: the user's standing rules in memory, strict validation, the
+        executor (monitor, e-stop, time limits) and memory. Invalid input comes
+        back as ``StepFeedback.error``, never as an exception."""
+        from .actions import SkillCall
+        from .memory.events import SkillResultEvent
+
+        registry = self.runtime.registry
+        world = self.runtime.world_names()
+        try:
+            step = PlannerStep(next_step=SkillCall(action=action, parameters=dict(parameters or {})))
+        except ValueError as exc:
+            return StepFeedback(step_number=1, error=str(exc))
+        step, refusal = self._apply_guard(step, self._guard(registry, world), 1)
+        if refusal is not None:
+            feedback = refusal
+        else:
+            try:
+                validated = registry.validate_step(step.model_dump(mode="json", by_alias=False))
+            except StepValidationError as exc:
+                return StepFeedback(step_number=1, error=exc.feedback())
+            feedback = self.executor.execute(validated)
+        for outcome in feedback.outcomes:
+            self._record(SkillResultEvent.from_outcome(outcome))
+        return feedback
+
     # -- the loop ---------------------------------------------------------------
     def handle(self, request: str, *, trace: Optional["RunTrace"] = None) -> RunResult:
         from .memory.events import PlannerStepEvent, SkillResultEvent, UserRequest
