@@ -142,11 +142,11 @@ def serve(service: Any, *, host: str, port: int, graceful_s: float = 2.0,
     display = "localhost" if host in ("127.0.0.1", "::1", "localhost") else host
     url = f"http://{'[' + display + ']' if ':' in display else display}:{bound}/"
     out = announce or sys.stdout
-    print(f"omniact serve: deployment {service.deployment.name!r} up; console {url} "
-          f"(API {url}docs, events {url}v1/events)", file=out, flush=True)
-    sd_notify(f"READY=1\nSTATUS=serving on {host}:{bound}")
     t_stop = None
-    with _signals(first_signal):
+    with _signals(first_signal):  # before READY: a stop right after it must find our handlers
+        print(f"omniact serve: deployment {service.deployment.name!r} up; console {url} "
+              f"(API {url}docs, events {url}v1/events)", file=out, flush=True)
+        sd_notify(f"READY=1\nSTATUS=serving on {host}:{bound}")
         try:
             server.run(sockets=[sock])
         finally:

@@ -61,6 +61,11 @@ def test_stdio_tool_server_becomes_skills() -> None:
     with _session(table) as session:
         _check_tools(session)
         assert session.memory.stats()["events"] >= 4  # every call remembered, like a planner's
+        # The guard stands in front of every external call as of a planner's: the user's rule refuses it.
+        if session.runtime.registry.find("control_air_conditioner") is not None:
+            session.memory.add_reflection("Never turn on the air conditioner")
+            refused = session.agent.call("control_air_conditioner", {"action": "on"}).outcomes[0]
+            assert refused.result.code.value == "REJECTED" and "Never turn on the air conditioner" in refused.result.message
 
 
 def test_streamable_http_tool_server_becomes_skills() -> None:
