@@ -99,9 +99,13 @@ def create_app(service: "Service") -> Any:
     # -- requests ---------------------------------------------------------------------------
     api = [Depends(authorised)]
 
-    @app.post("/v1/requests", status_code=202, dependencies=api, summary="queue a request (text)")
-    def post_request(body: RequestIn) -> dict[str, Any]:
+    @app.post("/v1/requests", status_code=202, dependencies=api,
+              summary="queue a request (text); ?wait=S answers when it has ended (at most S seconds)")
+    def post_request(body: RequestIn, wait: float = 0.0) -> dict[str, Any]:
         rec = service.submit(body.text)
+        if wait > 0:
+            rec.done.wait(min(wait, 600.0))
+            return {**rec.summary(), "url": f"/v1/requests/{rec.id}"}
         return {"id": rec.id, "status": rec.status, "url": f"/v1/requests/{rec.id}"}
 
     @app.post("/v1/requests/speech", status_code=202, dependencies=api,

@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import Any, Optional
 from urllib.parse import urlparse
 
+from omniact_sdk.service.client import ServiceClient
+
 ROOT = Path(__file__).resolve().parents[2]
 EMBEDDED = ROOT / "plugins" / "bench" / "omniact_bench" / "deployments" / "embedded.toml"
 
@@ -74,18 +76,7 @@ class Served:
 
     def call(self, method: str, path: str, body: Any = None, *, headers: Optional[dict[str, str]] = None,
              timeout: float = 30.0) -> tuple[int, Any]:
-        u = urlparse(self.url)
-        conn = http.client.HTTPConnection(u.hostname, u.port, timeout=timeout)
-        data = json.dumps(body).encode() if body is not None else None
-        hdrs = {"Content-Type": "application/json"} if data is not None else {}
-        conn.request(method, path, body=data, headers={**hdrs, **(headers or {})})
-        resp = conn.getresponse()
-        raw = resp.read()
-        conn.close()
-        try:
-            return resp.status, json.loads(raw) if raw else None
-        except ValueError:
-            return resp.status, raw
+        return ServiceClient(self.url, timeout=timeout).call(method, path, body, headers=headers)
 
     def wait_ended(self, request_id: str, timeout: float = 120.0) -> dict[str, Any]:
         deadline = time.monotonic() + timeout
