@@ -58,15 +58,19 @@ def in_process(config: Path, runs: Path, n: int) -> dict[str, Any]:
     from omniact_sdk.config import load_deployment
     from omniact_sdk.session import Session
 
-    latencies = []
+    latencies, samples = [], []
     with Session(load_deployment(config), runs_root=runs) as session:
         session.handle(REQUEST)  # warm-up, as the service's first request below
-        for _ in range(n):
+        for i in range(n):
             t0 = time.perf_counter()
             result = session.handle(REQUEST)
             latencies.append(time.perf_counter() - t0)
             assert result.outcome == "done", result
-    return {"requests": n, **_summary(latencies)}
+            if i % 50 == 0 or i == n - 1:
+                samples.append({"after": i + 1, "rss_mb": _proc_stats(os.getpid())["rss_mb"]})
+    # Session.handle alone, for comparison: the part of the service's RSS growth that memory itself makes.
+    return {"requests": n, **_summary(latencies), "rss_samples": samples,
+            "rss_mb_growth_after_warmup": round(samples[-1]["rss_mb"] - samples[1]["rss_mb"], 1)}
 
 
 def served(config: Path, runs: Path, n: int, sample_every: int) -> dict[str, Any]:

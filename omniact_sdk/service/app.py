@@ -182,8 +182,8 @@ def create_app(service: "Service") -> Any:
 
     @app.get("/v1/devices", dependencies=api, summary="HAL devices (lifecycle, last state) and IoT devices")
     def devices() -> dict[str, Any]:
-        return {"devices": service.device_states(), "iot": service.iot_devices(),
-                "estop": {"latched": service.estop_latched}}
+        return {"deployment": service.deployment.name, "devices": service.device_states(),
+                "iot": service.iot_devices(), "estop": {"latched": service.estop_latched}}
 
     @app.get("/v1/memory", dependencies=api, summary="memory context stats and reflections")
     def memory() -> dict[str, Any]:

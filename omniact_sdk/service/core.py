@@ -224,7 +224,7 @@ class Service:
                                 f"{self.settings.queue_size}); try again later")
             rec = RequestRecord(id=uuid.uuid4().hex[:12], text=text, source=source)
             self._records[rec.id] = rec
-            while len(self._records) > 1000:  # the record of old requests lives on in their run folders
+            while len(self._records) > self.settings.keep_requests:  # old requests live on in their run folders
                 oldest = next(iter(self._records.values()))
                 if not oldest.ended:
                     break

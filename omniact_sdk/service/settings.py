@@ -34,6 +34,8 @@ class ServeSettings(BaseModel):
                                        description="token for admin calls (deleting a reflection)")
     admin_token_env: str = Field(default="OMNIACT_ADMIN_TOKEN", description="environment variable of the admin token")
     queue_size: int = Field(default=16, ge=1, le=1024, description="requests that may wait; more are refused (429)")
+    keep_requests: int = Field(default=256, ge=1, le=100_000, description="ended requests kept in memory for "
+                               "GET /v1/requests (their run folders keep everything)")
     keep_runs: int = Field(default=200, ge=1, description="run folders kept, newest first")
     keep_days: float = Field(default=30.0, gt=0, description="run folders older than this are deleted")
     shutdown_timeout_s: float = Field(default=10.0, gt=0, le=300,

@@ -39,7 +39,9 @@ def deployment_file(folder: Path, *, mqtt_url: Optional[str] = None, extra: str 
 class Served:
     """``omniact serve`` as a child process; ``url`` once it announced itself."""
 
-    def __init__(self, config: Path, runs: Path, *args: str, env: Optional[dict[str, str]] = None) -> None:
+    def __init__(self, config: Path, runs: Path, *args: str, env: Optional[dict[str, str]] = None,
+                 token: Optional[str] = None) -> None:
+        self.token = token
         self.env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONUNBUFFERED": "1",
                     **(env or {})}
         self.cmd = [sys.executable, "-m", "omniact_sdk.cli", "serve", "--config", str(config), "--port", "0",
@@ -76,7 +78,7 @@ class Served:
 
     def call(self, method: str, path: str, body: Any = None, *, headers: Optional[dict[str, str]] = None,
              timeout: float = 30.0) -> tuple[int, Any]:
-        return ServiceClient(self.url, timeout=timeout).call(method, path, body, headers=headers)
+        return ServiceClient(self.url, token=self.token, timeout=timeout).call(method, path, body, headers=headers)
 
     def wait_ended(self, request_id: str, timeout: float = 120.0) -> dict[str, Any]:
         deadline = time.monotonic() + timeout

@@ -82,7 +82,11 @@ function showDevices(devices, latched) {
 }
 
 async function refreshDevices() {
-  try { const d = await api("GET", "/v1/devices"); showDevices(d.devices, d.estop.latched); } catch (e) { say(e.message, true); }
+  try {
+    const d = await api("GET", "/v1/devices");
+    $("deployment").textContent = d.deployment;
+    showDevices(d.devices, d.estop.latched);
+  } catch (e) { say(e.message, true); }
 }
 async function refreshMemory() {
   try {
@@ -100,7 +104,7 @@ async function refreshRequests() {
       const li = document.createElement("li");
       li.textContent = `${q.status}: ${q.text}`;
       if (q.report && q.status !== "running" && q.status !== "queued") {
-        const a = document.createElement("a"); a.href = q.report + (token ? "" : ""); a.textContent = " report"; a.target = "_blank"; li.append(a);
+        const a = document.createElement("a"); a.href = q.report; a.textContent = " report"; a.target = "_blank"; li.append(a);
       }
       ul.append(li);
     }
