@@ -151,3 +151,43 @@ def test_core_and_cli_import_without_the_serve_extra(tmp_path: Path) -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert "MissingExtraError" in out.stdout and "serve" in out.stdout, out.stdout
+
+
+# -- readiness: a device in error, a blind monitor, a resource probe ----------------------------------
+def test_readiness_sees_a_device_in_error_a_blind_monitor_and_a_failing_probe() -> None:
+    import threading
+    from types import SimpleNamespace
+
+    pytest.importorskip("numpy")
+    from omniact_sdk.engine import Executor
+    from omniact_sdk.service.health import readiness
+    from omniact_sdk.testing.mock_hal import MockArm, MockCamera
+
+    arm, cam = MockArm(name="arm"), MockCamera(name="cam")
+    for dev in (arm, cam):
+        dev.configure().activate()
+    probe = SimpleNamespace(answer=None)
+    probe.health = lambda timeout: probe.answer
+    executor = Executor({"arm": arm, "cam": cam})
+    session = SimpleNamespace(runtime=SimpleNamespace(devices={"arm": arm, "cam": cam}, resources={"hub": probe}),
+                              executor=executor, monitored=True)
+
+    def check() -> dict:
+        result = readiness(session, timeout=0.5, idle=True, frames_lock=threading.Lock())  # type: ignore[arg-type]
+        return {c.name: c for c in result.checks}
+
+    assert all(c.ok for c in check().values()), check()
+    cam.faults.fail("read", RuntimeError("lens cap on"), times=100)  # the monitor goes blind
+    assert not check()["monitor"].ok and "lens cap on" in check()["monitor"].detail
+    cam.faults.clear()
+    arm.faults.fail("deactivate", RuntimeError("brake fault"))
+    with pytest.raises(Exception):
+        arm.deactivate()  # a failed transition puts the device in the error state
+    assert not check()["devices"].ok and "arm: error" in check()["devices"].detail
+    probe.answer = "broker did not answer a round trip within 0.5 s"
+    assert not check()["hub"].ok and "round trip" in check()["hub"].detail
+    probe.health = lambda timeout: time.sleep(5)  # a probe that hangs is itself the answer
+    assert "no answer within" in check()["hub"].detail
+    executor.estop.trigger("test")
+    assert not check()["estop"].ok
+    executor.close()
