@@ -12,6 +12,7 @@ is bound, ``STOPPING=1`` when the signal comes.
 
 from __future__ import annotations
 
+import faulthandler
 import json
 import logging
 import os
@@ -103,6 +104,10 @@ def _signals(on_first: Callable[[int], None]) -> Iterator[None]:
             signal.signal(s, h)
 
 
+#: Seconds from SIGTERM/SIGINT to a forced exit when the orderly stop hangs.
+STOP_DEADLINE_S = 20.0
+
+
 def serve(service: Any, *, host: str, port: int, graceful_s: float = 2.0,
           announce: Optional[TextIO] = None) -> int:
     """Start ``service`` (a :class:`~.core.Service`), serve until a signal, close it. Returns the exit code."""
@@ -135,6 +140,9 @@ def serve(service: Any, *, host: str, port: int, graceful_s: float = 2.0,
         log.warning("%s received: cancelling the running request, halting the devices, stopping", name)
         sd_notify("STOPPING=1")
         server.should_exit = True
+        # A bounded stop even if something hangs: past the deadline every thread's stack goes to
+        # stderr (so the hang can be found) and the process exits 1; the devices were halted first.
+        faulthandler.dump_traceback_later(STOP_DEADLINE_S, exit=True)
         # Not in the handler itself: it may interrupt a thread that holds the executor's lock.
         threading.Thread(target=service.halt_now, args=(f"{name} received",), name="omniact-signal-stop",
                          daemon=True).start()

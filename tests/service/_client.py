@@ -8,6 +8,7 @@ import http.client
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
 import threading
@@ -43,6 +44,7 @@ class Served:
                  token: Optional[str] = None) -> None:
         self.token = token
         self.env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONUNBUFFERED": "1",
+                    "PYTHONFAULTHANDLER": "1",  # a service that hangs prints every thread's stack on SIGABRT
                     **(env or {})}
         self.cmd = [sys.executable, "-m", "omniact_sdk.cli", "serve", "--config", str(config), "--port", "0",
                     "--runs-dir", str(runs), *args]
@@ -98,8 +100,14 @@ class Served:
             try:
                 self.proc.wait(timeout)
             except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(10)
+                self.proc.send_signal(signal.SIGABRT)
+                try:
+                    self.proc.wait(30)
+                except subprocess.TimeoutExpired:
+                    self.proc.kill()
+                    self.proc.wait(10)
+                raise AssertionError(f"omniact serve did not exit within {timeout:g} s of SIGTERM; its threads:\n"
+                                     f"{self.stderr()[-8000:]}") from None
         return self.proc.returncode
 
 
