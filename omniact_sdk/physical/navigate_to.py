@@ -71,6 +71,12 @@ class NavigateTo(Skill):
         'come over to the sofa',
         'come to the kitchen',
         'scoot over to the entrance',
+        # What the robot carries: "<on your tray>" is a value, not a word of the skill (a
+        # question "is the pillbox on the tray?" must stay a look).
+        'take the cup <on your tray> to the kitchen',
+        'bring the bottle <on your tray> over to the sofa',
+        'carry it <on your tray> to the living room',
+        'deliver the pillbox <on your tray> to the entrance',
     )
     sentences = (
         "(go|move|navigate|drive|head) [over] to [the] {target_location} [area]",

@@ -662,6 +662,7 @@ class SemanticParser:
             if span & f.unclaimed and span & f.used:
                 f.unclaimed -= span
                 f.used |= span
+        self._carrier_named(specs, toks, mentions, f)
         # Every content word must be explained.
         in_quantity = {i for q in quantities for i in range(q.start, q.end)}
         stems = self.index.cue_stems(skill.name)
@@ -703,6 +704,27 @@ class SemanticParser:
             if wild * 2 >= max(1, content) and cand.score < self.weak_text_score:
                 f.problem = "weak"
         return self._result(cand, f)
+
+    def _carrier_named(self, specs: Mapping[str, FieldSpec], toks: list[str], mentions: list[Mention],
+                       f: _Fill) -> None:
+        """"take the cup *on your tray* to the sofa": where a filled slot's value is, when
+        that slot's own description names the place ("item carried on the tray"), is
+        explained by it, not a target of its own."""
+        for name in f.slots:
+            spec = specs.get(name)
+            if spec is None or not spec.description:
+                continue
+            desc = " ".join(tokens(spec.description))
+            for m in mentions:
+                span = set(range(m.start, m.end))
+                if span & f.used or not any(re.search(rf"\b(?:on|in) the {re.escape(' '.join(tokens(e.canonical)))}\b",
+                                                      desc) for e in m.entries):
+                    continue
+                j = m.start - 1
+                while j >= 0 and (toks[j] in DETERMINERS or toks[j] in ("your", "my")):
+                    j -= 1
+                if j >= 0 and toks[j] in ("on", "in", "onto", "from"):
+                    f.used |= span | set(range(j, m.start))
 
     def _forgivable(self, leftover: list[int], toks: list[str], mentions: list[Mention],
                     quantities: list[Quantity], cue: set[str], score: float) -> list[int]:

@@ -171,13 +171,23 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
             a.matches, a.context_only = [], True
     # "It's way too quiet in here. Some music maybe?": the remark gives the reason, the
     # request says what to do; the remark's own reading of the same skill is dropped.
+    # "the bottle is already on your tray, carry it to the kitchen": a remark that reads as
+    # an action says how things are; with a request beside it, it is not done again.
     asked_for = {m.skill.name for u in out if u.matches and not is_statement(u.text) for m in u.matches
                  if m.skill is not None}
     for u in out:
-        if u.matches and is_statement(u.text) and any(m.skill is not None and m.skill.name in asked_for
-                                                      for m in u.matches):
+        if u.matches and is_statement(u.text) and any(
+                m.skill is not None and (m.skill.name in asked_for or (asked_for and _acts(m.skill)))
+                for m in u.matches):
             u.matches, u.context_only = [], True
     return out
+
+
+def _acts(skill: Any) -> bool:
+    """A skill that changes the world (a look-up or a report does not)."""
+    from .report import is_informational
+
+    return not is_informational(skill) and getattr(skill, "action_type", None) is not ActionType.TALK
 
 
 def _last_reading(done: Sequence[Understood], previous: Optional[ClauseParse],
