@@ -93,6 +93,23 @@ install_torch_cpu() {
 install_torch_cpu
 log "installing ${targets[*]}"
 "$vpy" -m pip install -q --no-build-isolation "${targets[@]}"
+# LeRobot for plugins/lerobot (record, train and run a learned pick_and_place), CPU only.
+# A plain `pip install lerobot` pulls a CUDA torch and pins huggingface-hub<0.36 and av<16,
+# which would downgrade what transformers and the cameras plugin use here. So: lerobot's
+# runtime deps at versions that keep those (datasets 5 instead of <5), then lerobot and
+# torchvision without deps; pip check complains about lerobot's pins, lerobot runs.
+# OMNIACT_SKIP_LEROBOT=1 skips it; a failure only warns (those tests then skip and say why).
+install_lerobot_cpu() {
+  [ "${OMNIACT_SKIP_LEROBOT:-0}" = 1 ] && return 0
+  "$vpy" -c "import torch" >/dev/null 2>&1 || { log "no torch: LeRobot not installed, its tests will skip"; return 0; }
+  "$vpy" -c "import importlib.metadata as m; assert m.version('lerobot') == '0.4.4'" >/dev/null 2>&1 && return 0
+  log "installing lerobot==0.4.4 (CPU, without its CUDA pins)"
+  "$vpy" -m pip install -q "draccus==0.10.0" "einops>=0.8" "datasets>=4" "accelerate>=1.10" "imageio>=2.34" \
+      "diffusers>=0.27.2,<0.36" "deepdiff>=7" "pyserial>=3.5" "jsonlines>=4" "termcolor>=2.4" "gymnasium>=1.1.1,<2" \
+    && "$vpy" -m pip install -q --no-deps lerobot==0.4.4 "torchvision==${OMNIACT_TORCHVISION_VERSION:-0.28.0}" \
+    || log "lerobot could not be installed: the omniact-lerobot tests will skip"
+}
+install_lerobot_cpu
 echo "$want" > "$stamp"
 install_home_assistant
 log "done: $venv"

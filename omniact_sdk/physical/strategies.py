@@ -37,6 +37,9 @@ class SkillStrategy(ABC):
 
     name: ClassVar[str]
     skill: ClassVar[str]
+    #: True: runs only where ``[settings.skills]`` names it, never as the default
+    #: (a learned policy needs its checkpoint configured).
+    explicit: ClassVar[bool] = False
 
 
 class GraspStrategy(SkillStrategy):
@@ -109,7 +112,7 @@ class StrategyBook:
                     return s
             raise LookupError(f"unknown {kind.skill} strategy {wanted!r}; known: {', '.join(self.names(kind))}")
         for s in pool:
-            if s.accepts(*devices):  # type: ignore[attr-defined]
+            if not s.explicit and s.accepts(*devices):  # type: ignore[attr-defined]
                 return s
         raise LookupError(f"no {kind.skill} strategy drives {', '.join(type(d).__name__ for d in devices)}; "
                           f"known: {', '.join(self.names(kind)) or 'none'}")
