@@ -32,7 +32,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from omniact_sdk.actions import ResultCode, SkillResult
 from omniact_sdk.config import section
 from omniact_sdk.errors import MissingExtraError
-from omniact_sdk.hal import Arm, Camera, Gripper, SafetyLimitError
+from omniact_sdk.hal import Arm, Camera, DeviceStateError, Gripper, SafetyLimitError
 from omniact_sdk.physical import GraspStrategy, PickAndPlaceParams
 
 from .recorder import observe, task_text
@@ -124,6 +124,7 @@ class _Rollout:
         self.speed = cfg.joint_speed or arm.config.limits.max_joint_speed
         self.ticks = 0
         self.infer_s = 0.0
+        self.infer_max_s = 0.0
         self.phase = ""
 
     def _phase(self, name: str) -> None:
@@ -140,7 +141,9 @@ class _Rollout:
         t0 = time.perf_counter()
         action = predict_action(frame, self.p.policy, torch.device("cpu"), self.p.pre, self.p.post, False,
                                 task=self.task, robot_type="omniact")
-        self.infer_s += time.perf_counter() - t0
+        took = time.perf_counter() - t0
+        self.infer_s += took
+        self.infer_max_s = max(self.infer_max_s, took)
         return dict(zip(self.p.layout.motor_keys, (float(v) for v in action.flatten().tolist())))
 
     def _halt(self) -> None:
@@ -149,7 +152,8 @@ class _Rollout:
 
     def _data(self, **extra: Any) -> dict[str, Any]:
         return {"strategy": "lerobot", "checkpoint": self.p.path.name, "ticks": self.ticks,
-                "infer_ms_per_tick": round(1000 * self.infer_s / max(self.ticks, 1), 2), **extra}
+                "infer_ms_per_tick": round(1000 * self.infer_s / max(self.ticks, 1), 2),
+                "infer_ms_max": round(1000 * self.infer_max_s, 2), **extra}
 
     def run(self) -> SkillResult:
         self.p.policy.reset()  # a fresh action queue per episode
@@ -185,8 +189,13 @@ class _Rollout:
                     self._halt()
                     return SkillResult.failure(ResultCode.REJECTED, f"the policy asked for an unsafe move: {exc}",
                                                **self._data(phase=self.phase))
+                except DeviceStateError as exc:  # the executor's halt deactivated the devices under us
+                    code = ResultCode.CANCELLED if self.ctx.cancel.cancelled else ResultCode.FAILED
+                    return SkillResult.failure(code, f"the devices were halted: {exc}", **self._data(phase=self.phase))
                 self.ticks += 1
-                holding = bool(self.gripper.get_state().holding)
+                # Held: the fingers stalled on something while this rollout had them closing
+                # (a half-way stop of a narrowing move is not a grasp).
+                holding = closing and bool(self.gripper.get_state().holding)
                 if holding and not held:
                     held, held_at = True, self.ticks
                     self._phase("lift")
