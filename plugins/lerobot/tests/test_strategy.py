@@ -130,3 +130,66 @@ def test_plugin_registers_the_strategy_and_command() -> None:
 
     host = PluginHost()
     assert "lerobot" in [s.name for s in host.skill_strategies()]
+
+
+def test_a_monitor_halt_through_the_executor_stops_the_policy(sim_devices: dict[str, Any],
+                                                              tiny_checkpoint: Path) -> None:
+    """The real executor, its frame pump and watcher: the monitor's anomaly cancels the call and
+    latches the devices; the rollout ends within the tick it was in."""
+    from omniact_sdk.engine import Executor
+    from omniact_sdk.monitors import Anomaly, Monitor, Verification, WatchSession
+    from omniact_sdk.monitors.verdict import Verdict
+    from omniact_sdk.skills import SkillRegistry
+
+    arm = sim_devices["arm"]
+    world = arm.world
+    seen: dict[str, float] = {}
+    moves: list[float] = []
+    real_move = arm.move_joints
+
+    def move(*a: Any, **k: Any) -> Any:
+        moves.append(world.time)
+        return real_move(*a, **k)
+
+    class HaltAfterMoves(WatchSession):
+        def check(self, frames: Any) -> Any:
+            if len(moves) >= 3 and "halt" not in seen:
+                seen["halt"] = world.time
+                seen["moves"] = len(moves)
+                return Anomaly(kind="object_lost", message="test: halt now")
+            return None
+
+    class Halting(Monitor):
+        name = "halting"
+
+        def begin(self, task: Any, before: Any) -> WatchSession:
+            return HaltAfterMoves()
+
+        def verify(self, task: Any, before: Any, during: Any, after: Any) -> Verification:
+            return Verification(self.name, Verdict(state_update="n/a", confidence="low"), None)
+
+    from omniact_sim_mujoco.strategies import ScriptedExpertGrasp
+
+    from omniact_lerobot.strategy import LeRobotGrasp
+
+    reg = SkillRegistry()
+    reg.register(PickAndPlace())
+    step = reg.validate_step({"next_step": {"action": "pick_and_place",
+                                            "parameters": {"item_name": "cup", "source": "table", "target": "basket"}}})
+    settings = {"skills": {"pick_and_place": "lerobot"},
+                "lerobot": {"checkpoint": str(tiny_checkpoint), "max_seconds": 60.0}}
+    ex = Executor(sim_devices, settings=settings, monitor=Halting(),
+                  resources={STRATEGY_BOOK: StrategyBook([ScriptedExpertGrasp(), LeRobotGrasp()])})
+    arm.move_joints = move  # type: ignore[method-assign]
+    try:
+        # real time, so the wall-clock frame pump sees the rollout while it runs
+        world.realtime_factor = 1.0
+        out = ex.execute(step).outcomes[0]
+    finally:
+        del arm.move_joints
+        ex.close()
+    assert out.result.code.value == "PREEMPTED", out.result
+    assert "halt" in seen
+    # at most the command of the tick in progress when the halt came (the latch refuses any later one)
+    assert len(moves) <= seen["moves"] + 1
+    assert moves[-1] - seen["halt"] <= 0.1 + 1e-6
