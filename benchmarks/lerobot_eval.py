@@ -10,7 +10,9 @@ shows, per executor: success, claimed success, silent failures (the skill
 claims success, the world says otherwise) and how many of those the monitor's
 post-check caught, plus its false alarms.
 
-    nice -n 10 .venv/bin/python benchmarks/lerobot_eval.py --out benchmarks/results/lerobot_eval.json
+    nice -n 5 .venv/bin/python benchmarks/lerobot_eval.py --out benchmarks/results/lerobot_eval.json \
+        --seeds 20 --executors policy,expert
+    nice -n 5 .venv/bin/python benchmarks/lerobot_eval.py --out benchmarks/results/lerobot_eval.json --timing-only
 """
 
 from __future__ import annotations
@@ -113,6 +115,62 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def time_inference(checkpoint: str, n: int = 60) -> dict[str, Any]:
+    """Per-tick cost of the policy on this CPU, outside the simulator: the strategy's own path
+    (``build_dataset_frame`` + lerobot's ``predict_action``) on real 64x80 frames; ``model`` forces
+    a full ACT forward each time (reset before the call), ``tick`` is the mean over a chunk of
+    ticks (one forward, then 4 actions from the queue)."""
+    import torch
+
+    from omniact_lerobot._compat import require_lerobot
+
+    require_lerobot()  # before any lerobot import (its shims)
+    from lerobot.datasets.utils import build_dataset_frame
+    from lerobot.utils.control_utils import predict_action
+
+    from omniact_lerobot.checkpoint import load_policy
+    from omniact_lerobot.recorder import observe
+    from omniact_sim_mujoco.drivers import SimArm, SimCamera, SimCameraConfig, SimGripper
+    from omniact_sim_mujoco.world import SimWorld
+
+    torch.set_num_threads(1)
+    p = load_policy(checkpoint)
+    world = SimWorld.tabletop(2000)
+    arm, gripper = SimArm(world=world, name="arm"), SimGripper(world=world, name="gripper")
+    cams = {c: SimCamera(SimCameraConfig(camera=c, width=80, height=64), world=world, name=c) for c in ("front", "wrist")}
+    for d in (arm, gripper, *cams.values()):
+        d.configure()
+        d.activate()
+    obs = observe(p.layout, arm, gripper, cams)
+    frame = build_dataset_frame(p.ds_features, obs, prefix="observation")
+
+    def call() -> float:
+        t0 = time.perf_counter()
+        predict_action(frame, p.policy, torch.device("cpu"), p.pre, p.post, False, task="put the cup in the basket",
+                       robot_type="omniact")
+        return 1000 * (time.perf_counter() - t0)
+
+    call()  # warm-up
+    model = []
+    for _ in range(n):
+        p.policy.reset()
+        model.append(call())
+    p.policy.reset()
+    ticks = [call() for _ in range(n)]
+    obs_ms = []
+    for _ in range(20):
+        t0 = time.perf_counter()
+        observe(p.layout, arm, gripper, cams)
+        obs_ms.append(1000 * (time.perf_counter() - t0))
+    for d in (arm, gripper, *cams.values()):
+        d.shutdown()
+    world.close()
+    q = lambda xs, f: round(sorted(xs)[int(f * (len(xs) - 1))], 2)  # noqa: E731
+    return {"model_forward_ms": {"median": q(model, 0.5), "p90": q(model, 0.9)},
+            "per_tick_ms": {"mean": round(statistics.fmean(ticks), 2), "median": q(ticks, 0.5)},
+            "hal_observation_ms": {"median": q(obs_ms, 0.5)}, "n": n, "threads": 1}
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="benchmarks/results/lerobot_eval.json")
@@ -120,7 +178,14 @@ def main(argv: Optional[list[str]] = None) -> int:
     ap.add_argument("--seeds", type=int, default=20, help="seeds 2000.. (each run clean and perturbed)")
     ap.add_argument("--max-seconds", type=float, default=20.0)
     ap.add_argument("--executors", default="expert,policy")
+    ap.add_argument("--timing-only", action="store_true", help="only (re)measure inference time into --out")
     args = ap.parse_args(argv)
+    if args.timing_only:
+        report = json.loads(Path(args.out).read_text()) if Path(args.out).is_file() else {}
+        report["inference"] = time_inference(args.checkpoint)
+        Path(args.out).write_text(json.dumps(report, indent=1))
+        print(json.dumps(report["inference"], indent=1))
+        return 0
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     for ex in args.executors.split(","):
@@ -135,6 +200,7 @@ def main(argv: Optional[list[str]] = None) -> int:
                       "tabletop, seeds 2000.. (training used 1000-1059); monitor = FastMonitor.verify post-check",
               "checkpoint": args.checkpoint, "seeds": args.seeds, "perturbations": PERTURBATIONS,
               "summary": summarise(rows), "wall_s": round(time.perf_counter() - t0, 1),
+              "inference": time_inference(args.checkpoint),
               "cpu": "2 shared cores, torch 1 thread, other jobs running", "runs": rows}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(report, indent=1))

@@ -102,12 +102,22 @@ log "installing ${targets[*]}"
 install_lerobot_cpu() {
   [ "${OMNIACT_SKIP_LEROBOT:-0}" = 1 ] && return 0
   "$vpy" -c "import torch" >/dev/null 2>&1 || { log "no torch: LeRobot not installed, its tests will skip"; return 0; }
-  "$vpy" -c "import importlib.metadata as m; assert m.version('lerobot') == '0.4.4'" >/dev/null 2>&1 && return 0
-  log "installing lerobot==0.4.4 (CPU, without its CUDA pins)"
-  "$vpy" -m pip install -q "draccus==0.10.0" "einops>=0.8" "datasets>=4" "accelerate>=1.10" "imageio>=2.34" \
-      "diffusers>=0.27.2,<0.36" "deepdiff>=7" "pyserial>=3.5" "jsonlines>=4" "termcolor>=2.4" "gymnasium>=1.1.1,<2" \
-    && "$vpy" -m pip install -q --no-deps lerobot==0.4.4 "torchvision==${OMNIACT_TORCHVISION_VERSION:-0.28.0}" \
-    || log "lerobot could not be installed: the omniact-lerobot tests will skip"
+  if ! "$vpy" -c "import importlib.metadata as m; assert m.version('lerobot') == '0.4.4'" >/dev/null 2>&1; then
+    log "installing lerobot==0.4.4 (CPU, without its CUDA pins)"
+    "$vpy" -m pip install -q "draccus==0.10.0" "einops>=0.8" "datasets>=4" "accelerate>=1.10" "imageio>=2.34" \
+        "diffusers>=0.27.2,<0.36" "deepdiff>=7" "pyserial>=3.5" "jsonlines>=4" "termcolor>=2.4" "gymnasium>=1.1.1,<2" \
+      && "$vpy" -m pip install -q --no-deps lerobot==0.4.4 "torchvision==${OMNIACT_TORCHVISION_VERSION:-0.28.0}" \
+      || { log "lerobot could not be installed: the omniact-lerobot tests will skip"; return 0; }
+  fi
+  # That torchvision links CUDA: beside CPU torch `import torchvision` fails, and so does anything that
+  # probes for it (transformers 5's PreTrainedModel, hence sentence-transformers). Where it fails, a .pth
+  # line defines its two op schemas before the first torchvision import (omniact_lerobot/torchvision_ops.py).
+  local pth
+  pth="$("$vpy" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")/zz-omniact-torchvision-ops.pth"
+  if [ ! -f "$pth" ] && ! "$vpy" -c "import torchvision" >/dev/null 2>&1; then
+    echo 'import importlib.util as u; u.find_spec("omniact_lerobot") and __import__("omniact_lerobot.torchvision_ops").torchvision_ops.install()' > "$pth"
+    "$vpy" -c "import torchvision" >/dev/null 2>&1 || { rm -f "$pth"; log "torchvision does not import even with its ops defined"; }
+  fi
 }
 install_lerobot_cpu
 echo "$want" > "$stamp"

@@ -3,7 +3,8 @@
 torchvision 0.28 from PyPI links CUDA libraries; beside the CPU torch its C++
 ops do not load and ``import torchvision`` fails with "operator
 torchvision::nms does not exist" when registering the fake kernels. Defining
-the two op schemas first lets it import; ACT and Diffusion never call them.
+the two op schemas first lets it import (:mod:`.torchvision_ops`, which setup
+also hooks into every interpreter); ACT and Diffusion never call them.
 
 lerobot 0.4.4 was written against transformers 4; with transformers 5 (which
 this environment's other packages need) ``lerobot.policies`` fails to import
@@ -26,19 +27,6 @@ __all__ = ["DISTRIBUTION", "lerobot_available", "require_lerobot"]
 DISTRIBUTION = "omniact-lerobot"
 _lock = threading.Lock()
 _ready = False
-_keep: list[object] = []  # the Library must outlive the import or its defs go away
-
-
-def _define_torchvision_ops(torch: ModuleType) -> None:
-    try:
-        torch.ops.torchvision.nms  # noqa: B018 - real ops already loaded: nothing to do
-        return
-    except (AttributeError, RuntimeError):
-        pass
-    lib = torch.library.Library("torchvision", "DEF")
-    lib.define("nms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
-    lib.define("qnms(Tensor qdets, Tensor scores, float iou_threshold, Tensor scale, Tensor zero_point) -> Tensor")
-    _keep.append(lib)
 
 
 def _transformers_major() -> int:
@@ -75,7 +63,9 @@ def require_lerobot() -> ModuleType:
         except ImportError as exc:
             raise MissingExtraError("torch", DISTRIBUTION, "lerobot") from exc
         if not _ready:
-            _define_torchvision_ops(torch)
+            from .torchvision_ops import define_torchvision_ops
+
+            define_torchvision_ops()
         try:
             import lerobot
 
