@@ -8,12 +8,10 @@ lerobot's ``make_robot_from_config`` looks for them)."""
 
 from __future__ import annotations
 
-from typing import Any
-
 __all__ = ["OmniActRobot", "OmniActRobotConfig"]
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> object:  # no typing import: a .pth line imports this package at start-up
     if name in ("OmniActRobot", "OmniActRobotConfig"):
         from .robot import robot_classes
 

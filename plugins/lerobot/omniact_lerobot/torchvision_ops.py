@@ -16,13 +16,11 @@ start-up but this file (torch is imported only when torchvision is).
 
 from __future__ import annotations
 
-import importlib.abc
 import sys
-from typing import Any
 
 __all__ = ["define_torchvision_ops", "install"]
 
-_keep: list[Any] = []  # the Library must outlive the call or its definitions go away
+_keep: list[object] = []  # the Library must outlive the call or its definitions go away
 
 
 def define_torchvision_ops() -> None:
@@ -39,8 +37,8 @@ def define_torchvision_ops() -> None:
     _keep.append(lib)
 
 
-class _BeforeTorchvision(importlib.abc.MetaPathFinder):
-    def find_spec(self, name: str, path: Any = None, target: Any = None) -> None:
+class _BeforeTorchvision:  # a meta path finder (no importlib.abc: this runs at every start-up)
+    def find_spec(self, name: str, path: object = None, target: object = None) -> None:
         if name == "torchvision":
             try:
                 sys.meta_path.remove(self)

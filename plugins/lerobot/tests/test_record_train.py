@@ -82,3 +82,12 @@ def test_missing_extra_names_itself(tmp_path: Path) -> None:
             "try:\n    require_lerobot()\nexcept ImportError as e:\n    print(e)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert "pip install 'omniact-lerobot[lerobot]'" in out.stdout, out.stderr
+
+
+def test_torchvision_imports_beside_cpu_torch(lerobot: Any) -> None:
+    """The start-up hook (what setup's .pth line installs) lets a fresh interpreter import
+    torchvision, and with it transformers' model classes, before anything of lerobot's ran."""
+    code = ("from omniact_lerobot.torchvision_ops import install\ninstall()\n"
+            "import torchvision, torchvision.transforms.v2\nprint('ok', torchvision.__version__)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.stdout.startswith("ok"), out.stderr[-2000:]
