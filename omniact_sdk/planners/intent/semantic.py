@@ -984,7 +984,7 @@ class SemanticParser:
                 if not entries:
                     continue
                 r = _role(toks, m.start)
-                if role == "with" and not _after(toks, m.start, ("with", "carrying", "bring", "take")):
+                if role == "with" and not _after(toks, m.start, CARRY_WORDS):
                     continue
                 if role == "source" and r != "source":
                     continue
@@ -1008,6 +1008,9 @@ class SemanticParser:
             if not chosen and _has_pronoun(toks):
                 if role == "many" and last_objects:
                     chosen = [(None, o) for o in last_objects]
+                elif role == "with" and last_objects and any(
+                        t in ("it", "them") and i and toks[i - 1] in CARRY_WORDS for i, t in enumerate(toks)):
+                    chosen = [(None, last_objects[-1])]  # "put the sponge on your tray, then bring *it* to ..."
                 elif previous is not None and previous.matches and spec.name in previous.matches[-1].slots and \
                         previous.skill.name == skill:
                     chosen = [(None, str(previous.matches[-1].slots[spec.name]))]
@@ -1264,6 +1267,8 @@ def _after(toks: Sequence[str], start: int, words: Sequence[str]) -> bool:
     return j >= 0 and toks[j] in words
 
 
+#: Words before what the robot carries ("bring the cup", "carry it").
+CARRY_WORDS = ("with", "carrying", "bring", "take", "carry", "deliver")
 _LOCATIVE = frozenset("on in at by near under behind beside inside next around of".split())
 
 

@@ -179,8 +179,29 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
         if u.matches and is_statement(u.text) and any(
                 m.skill is not None and (m.skill.name in asked_for or (asked_for and _acts(m.skill)))
                 for m in u.matches):
+            _where_it_is(u.matches, [m for r in out if r is not u and not is_statement(r.text) for m in r.matches])
             u.matches, u.context_only = [], True
     return out
+
+
+def _where_it_is(remarks: Sequence[ClauseMatch], requests: Sequence[ClauseMatch]) -> None:
+    """"the book is in the basket, move it to the table": the remark says where the book
+    is; the request that moves the same thing and names no source takes it from there."""
+    for said in remarks:
+        if said.skill is None or "target" not in said.slots:
+            continue
+        for m in requests:
+            if m.skill is not said.skill or "source" in m.slots or "source" not in _params(m.skill):
+                continue
+            same = [k for k in ("item_name", "item", "object") if k in said.slots and said.slots.get(k) == m.slots.get(k)]
+            if same and said.slots["target"] != m.slots.get("target"):
+                m.slots["source"] = said.slots["target"]
+                m.slot_text["source"] = said.slot_text.get("target", str(said.slots["target"]))
+
+
+def _params(skill: Any) -> set[str]:
+    params = getattr(skill, "Params", None)
+    return set(getattr(params, "model_fields", {}) or {})
 
 
 def _acts(skill: Any) -> bool:
