@@ -121,11 +121,13 @@ class SimWorld:
 
     # -- construction -----------------------------------------------------
     @classmethod
-    def tabletop(cls, seed: Optional[int] = 0, **kwargs: Any) -> "SimWorld":
+    def tabletop(cls, seed: Optional[int] = 0, layout: Optional[list[tuple[str, str, str]]] = None,
+                 **kwargs: Any) -> "SimWorld":
+        """The tabletop; ``layout`` lists ``(name, kind, container)`` instead of the default objects."""
         from .scene import tabletop_scene
         from .tabletop import TabletopWorld
 
-        return TabletopWorld(tabletop_scene(seed), seed=seed or 0, **kwargs)
+        return TabletopWorld(tabletop_scene(seed, layout), seed=seed or 0, **kwargs)
 
     @classmethod
     def home(cls, seed: Optional[int] = 0, **kwargs: Any) -> "SimWorld":

@@ -65,7 +65,7 @@ def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: in
     from omniact_sim_mujoco.perturb import Perturbation
     from omniact_sim_mujoco.world import SimWorld
 
-    world = SimWorld.tabletop(trial.seed)
+    world = SimWorld.tabletop(trial.seed, layout=trial.layout())
     try:
         cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
                                 width, height)
@@ -134,7 +134,7 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
     from omniact_sdk.engine import Executor, ExecutorSettings
     from omniact_sdk.skills import SkillRegistry
 
-    world = SimWorld.tabletop(trial.seed, realtime_factor=1.0)
+    world = SimWorld.tabletop(trial.seed, layout=trial.layout(), realtime_factor=1.0)
     devices = sim_rig(world, cameras if camera_devices is None else (), width, height)
     try:
         if camera_devices is not None:
