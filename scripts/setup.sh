@@ -91,6 +91,8 @@ install_torch_cpu() {
   "$vpy" -m pip install -q "torch==${OMNIACT_TORCH_VERSION:-2.13.0}" || log "torch could not be installed: the learned-model tests will skip"
 }
 install_torch_cpu
+# The monitor's learned verdict model (torch, tqdm) only on top of the CPU torch above, never a fresh one.
+if "$vpy" -c "import torch" >/dev/null 2>&1; then targets[1]=".[test,cv,speech,nlu,monitor-learned]"; fi
 log "installing ${targets[*]}"
 "$vpy" -m pip install -q --no-build-isolation "${targets[@]}"
 echo "$want" > "$stamp"

@@ -55,3 +55,8 @@ class Camera(Device):
 
     @abstractmethod
     def _do_read(self) -> Frame: ...
+
+    def read_depth(self) -> Optional[Frame]:
+        """A depth frame aligned to the colour image (``32FC1``, metres), or None for a
+        camera without depth. Depth cameras (RealSense, the simulator's) override it."""
+        return None

@@ -2,8 +2,10 @@
 three tiers registered through ``omniact_register_monitors``:
 
 ``fast``     OpenCV pixel tier (:class:`~omniact_sdk.monitors.fast.FastMonitor`)
+``depth``    3-D change in the target from depth cameras (:class:`~omniact_sdk.monitors.depth.DepthMonitor`)
+``learned``  a tiny CNN, torch extra (:class:`~omniact_sdk.monitors.learned.LearnedMonitor`)
 ``vlm``      an OpenAI-compatible vision model (:class:`~omniact_sdk.monitors.vlm.VLMMonitor`)
-``cascade``  fast always, the VLM confirming (:class:`~omniact_sdk.monitors.cascade.CascadeMonitor`)
+``cascade``  fast watches; checks by cost, depth, fast, learned, VLM (:class:`~omniact_sdk.monitors.cascade.CascadeMonitor`)
 
 Names resolve lazily: importing this package imports neither numpy nor OpenCV.
 """
@@ -28,6 +30,8 @@ _LAZY = {
     "FastMonitor": "omniact_sdk.monitors.fast",
     "VLMMonitor": "omniact_sdk.monitors.vlm",
     "CascadeMonitor": "omniact_sdk.monitors.cascade",
+    "DepthMonitor": "omniact_sdk.monitors.depth",
+    "LearnedMonitor": "omniact_sdk.monitors.learned",
 }
 
 __all__ = sorted(_LAZY)

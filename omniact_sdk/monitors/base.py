@@ -24,11 +24,19 @@ if TYPE_CHECKING:
     from ..hal.camera import Frame
     from ..validation import BoundCall
 
-__all__ = ["Anomaly", "AnomalyKind", "FrameSet", "Monitor", "MonitorError", "Verification", "WatchSession",
+__all__ = ["Anomaly", "AnomalyKind", "FrameSet", "colour_frames", "Monitor", "MonitorError", "Verification", "WatchSession",
            "WatchTask"]
 
-#: Frames taken at (about) one moment, by camera name.
+#: Frames taken at (about) one moment, by camera name (colour, and depth from depth cameras).
 FrameSet = Mapping[str, "Frame"]
+
+
+def colour_frames(frames: FrameSet) -> dict[str, "Frame"]:
+    """The colour frames of a set (depth frames, ``32FC1``/``16UC1``, left out)."""
+    return {c: f for c, f in frames.items() if getattr(f, "encoding", "rgb8") not in DEPTH_ENCODINGS}
+
+
+DEPTH_ENCODINGS = ("32FC1", "16UC1")
 
 AnomalyKind = Literal[
     "object_lost",  # the object is no longer in the gripper and not at the target

@@ -13,26 +13,73 @@ no live world state. Stored as JSON (see ``docs/executor.md``)::
      "objects": {"pillbox": {"rgb": [242, 140, 25], "aliases": ["pills"]}}}
 
 Regions are ``[x0, y0, x1, y1]`` fractions of the image width and height.
+
+For depth cameras (role ``depth``: a device whose frames are ``32FC1``
+metres, e.g. a RealSense's or the simulator's depth stream) the calibration
+also holds the camera's geometry (pinhole ``camera_matrix`` at ``width`` x
+``height`` and ``camera_to_world``, OpenCV axes: x right, y down, z forward),
+and ``places`` gives each place's volume in the world frame, so a change in
+depth can be placed in 3-D, whatever the object's colour::
+
+    "front_depth": {"role": "depth", "geometry": {"width": 320, "height": 240,
+        "camera_matrix": [[257, 0, 160], [0, 257, 120], [0, 0, 1]],
+        "camera_to_world": [[...4 rows...]]}},
+    "places": {"basket": {"min": [0.26, 0.21, 0.0], "max": [0.58, 0.47, 0.17]}}
 """
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Literal, Optional, Union
+from typing import Any, Literal, Optional, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-__all__ = ["CameraCalibration", "ObjectAppearance", "SceneCalibration"]
+__all__ = ["CameraCalibration", "CameraGeometry", "ObjectAppearance", "PlaceVolume", "SceneCalibration"]
 
 
 class _Closed(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+Row3 = tuple[float, float, float]
+Row4 = tuple[float, float, float, float]
+
+
+class CameraGeometry(_Closed):
+    """A calibrated pinhole camera: intrinsics at ``width`` x ``height`` and its pose in the world."""
+
+    width: int = Field(gt=0)
+    height: int = Field(gt=0)
+    camera_matrix: tuple[Row3, Row3, Row3]
+    camera_to_world: tuple[Row4, Row4, Row4, Row4] = Field(description="4x4, OpenCV camera axes")
+
+
+class PlaceVolume(_Closed):
+    """An axis-aligned box in the world frame (metres) that counts as 'in' a place."""
+
+    min: Row3
+    max: Row3
+
+    @field_validator("max")
+    @classmethod
+    def _above_min(cls, value: Row3, info: Any) -> Row3:
+        lo = info.data.get("min")
+        if lo is not None and not all(a < b for a, b in zip(lo, value)):
+            raise ValueError(f"place volume: need min < max on every axis, got min {list(lo)}, max {list(value)}")
+        return value
+
+
 class CameraCalibration(_Closed):
-    role: Literal["fixed", "wrist"] = "fixed"
+    role: Literal["fixed", "wrist", "depth"] = "fixed"
     regions: dict[str, tuple[float, float, float, float]] = Field(default_factory=dict)
+    geometry: Optional[CameraGeometry] = None
+
+    @model_validator(mode="after")
+    def _depth_has_geometry(self) -> "CameraCalibration":
+        if self.role == "depth" and self.geometry is None:
+            raise ValueError("a depth camera needs its geometry (camera_matrix, camera_to_world)")
+        return self
 
     @field_validator("regions")
     @classmethod
@@ -60,6 +107,10 @@ class ObjectAppearance(_Closed):
 class SceneCalibration(_Closed):
     cameras: dict[str, CameraCalibration] = Field(default_factory=dict)
     objects: dict[str, ObjectAppearance] = Field(default_factory=dict)
+    places: dict[str, PlaceVolume] = Field(default_factory=dict)
+
+    def depth_cameras(self) -> list[str]:
+        return [n for n, c in self.cameras.items() if c.role == "depth"]
 
     def fixed_cameras(self) -> list[str]:
         return [n for n, c in self.cameras.items() if c.role == "fixed"]

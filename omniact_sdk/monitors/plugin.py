@@ -1,7 +1,8 @@
 """Built-in plugin ``core.monitors``: registers the monitor tiers.
 
-``fast(calibration=..., **thresholds)``, ``vlm(base_url=..., model=..., ...)``
-and ``cascade(fast={...}, vlm={...}, confirm="always")``. Importing this module
+``fast(calibration=..., **thresholds)``, ``depth(calibration=...)``,
+``learned(calibration=..., checkpoint=None)``, ``vlm(base_url=..., model=..., ...)``
+and ``cascade(fast={...}, depth={}, learned={}, vlm={...}, confirm="always")``. Importing this module
 imports neither numpy nor OpenCV.
 """
 
@@ -24,6 +25,19 @@ def vlm(**options: Any) -> Any:
     return VLMMonitor(**options)
 
 
+def depth(calibration: Any = None, **options: Any) -> Any:
+    from .depth import DepthMonitor
+
+    return DepthMonitor(calibration, **options)
+
+
+def learned(calibration: Any = None, **options: Any) -> Any:
+    """Needs the ``monitor-learned`` extra (torch); the error names it."""
+    from .learned import LearnedMonitor
+
+    return LearnedMonitor(calibration, **options)
+
+
 def cascade(calibration: Any = None, **options: Any) -> Any:
     """``calibration`` (e.g. the one a plugin provides) goes to the pixel tier unless ``fast`` has its own."""
     from .cascade import CascadeMonitor
@@ -37,4 +51,6 @@ def cascade(calibration: Any = None, **options: Any) -> Any:
 def omniact_register_monitors(register: Callable[[str, Callable[..., Any]], None]) -> None:
     register("fast", fast)
     register("vlm", vlm)
+    register("depth", depth)
+    register("learned", learned)
     register("cascade", cascade)

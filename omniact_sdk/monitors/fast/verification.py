@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Optional
 
-from ..base import FrameSet, WatchTask
+from ..base import FrameSet, WatchTask, colour_frames
 from ..verdict import MovedObject, Verdict
 from .pixels import View, arrived_fraction, brightness_gain, changed
 
@@ -114,7 +114,7 @@ def scene_change_verdict(mon: "FastMonitor", before: FrameSet, after: FrameSet) 
     from ..appearance import prepare
 
     changes = []
-    for cam, f0 in before.items():
+    for cam, f0 in colour_frames(before).items():
         f1 = after.get(cam)
         if f1 is None:
             continue

@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Mapping, Optional
 
-from ..base import Anomaly, FrameSet, WatchSession, WatchTask
+from ..base import Anomaly, FrameSet, WatchSession, WatchTask, colour_frames
 from .pixels import (View, arrival, centroid, changed, dilate, dist, frame_time, grow, hue_pixels, is_shown,
                      new_pixels)
 
@@ -27,7 +27,7 @@ class StallWatch(WatchSession):
         from ..appearance import prepare
 
         self.mon = mon
-        self.last = {c: prepare(f.image) for c, f in before.items()}
+        self.last = {c: prepare(f.image) for c, f in colour_frames(before).items()}
         self.still_since: Optional[float] = None
 
     def check(self, frames: FrameSet) -> Optional[Anomaly]:
@@ -35,7 +35,7 @@ class StallWatch(WatchSession):
 
         moved = False
         t = None
-        for cam, f in frames.items():
+        for cam, f in colour_frames(frames).items():
             prep = prepare(f.image)
             prev = self.last.get(cam)
             self.last[cam] = prep
@@ -92,7 +92,7 @@ class FastWatch(WatchSession):
         stamp = max((f.timestamp for f in frames.values()), default=None)
         if not self.views:
             return Anomaly("object_missing", self.why, sim_time=t, timestamp=stamp)
-        preps = {c: prepare(f.image) for c, f in frames.items()}
+        preps = {c: prepare(f.image) for c, f in colour_frames(frames).items()}
         # Held: the wrist camera sees the object between the fingers.
         wrist_px, wrist_area, wrist_cam, grip_px = 0, 0, "", 0
         for cam in cal.wrist_cameras():

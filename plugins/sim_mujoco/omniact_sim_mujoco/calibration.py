@@ -15,7 +15,7 @@ if TYPE_CHECKING:
 
     from .world import SimWorld
 
-__all__ = ["WRIST_GRIPPER_REGION", "project", "scene_calibration"]
+__all__ = ["WRIST_GRIPPER_REGION", "camera_geometry", "place_volumes", "project", "scene_calibration"]
 
 #: Where a held object appears in the tabletop wrist camera (between the finger tips).
 WRIST_GRIPPER_REGION = (0.3, 0.45, 0.7, 1.0)
@@ -56,11 +56,44 @@ def _region(world: "SimWorld", camera: str, c: Any, width: int, height: int) -> 
     return (round(x0, 4), round(y0, 4), round(x1, 4), round(y1, 4))
 
 
+def camera_geometry(world: "SimWorld", camera: str, width: int, height: int) -> Any:
+    """A fixed camera's pinhole model and pose (OpenCV axes), as a camera calibration gives them."""
+    import numpy as np
+
+    from omniact_sdk.monitors.calibration import CameraGeometry
+
+    m, d = world.model, world.data
+    cid = m.camera(camera).id
+    with world.lock:
+        pos = d.cam_xpos[cid].copy()
+        rot = d.cam_xmat[cid].reshape(3, 3).copy()
+    f = (height / 2) / math.tan(math.radians(float(m.cam_fovy[cid])) / 2)
+    pose = np.eye(4)
+    pose[:3, :3] = rot @ np.diag([1.0, -1.0, -1.0])  # MuJoCo looks along -z with y up; OpenCV along +z, y down
+    pose[:3, 3] = pos
+    k = ((f, 0.0, width / 2), (0.0, f, height / 2), (0.0, 0.0, 1.0))
+    return CameraGeometry(width=width, height=height, camera_matrix=k,
+                          camera_to_world=tuple(tuple(float(v) for v in row) for row in pose))  # type: ignore[arg-type]
+
+
+def place_volumes(world: "SimWorld") -> dict[str, Any]:
+    """Each container's footprint (plus a margin) from its floor to a little above its walls."""
+    from omniact_sdk.monitors.calibration import PlaceVolume
+
+    out = {}
+    for c in world.scene.containers:
+        hx, hy = c.half_x + _MARGIN, c.half_y + _MARGIN
+        out[c.name] = PlaceVolume(min=(c.x - hx, c.y - hy, 0.0), max=(c.x + hx, c.y + hy, c.floor + c.wall + _ABOVE))
+    return out
+
+
 def scene_calibration(world: "SimWorld", fixed: Sequence[str] = ("front", "side"), wrist: Sequence[str] = ("wrist",),
-                      width: int = 320, height: int = 240, names: Optional[dict[str, str]] = None
-                      ) -> "SceneCalibration":
+                      width: int = 320, height: int = 240, names: Optional[dict[str, str]] = None,
+                      depth: Sequence[str] = ()) -> "SceneCalibration":
     """The calibration of a tabletop world's cameras. ``fixed`` and ``wrist`` are
-    scene camera names; ``names`` maps them to device names (default: the same)."""
+    scene camera names; ``names`` maps them to device names (default: the same).
+    ``depth`` lists scene cameras whose depth stream is a device of its own,
+    named ``<camera>_depth`` (or as ``names`` says)."""
     from omniact_sdk.monitors.calibration import CameraCalibration, ObjectAppearance, SceneCalibration
 
     from .scene import KIND_ALIASES, OBJECT_KINDS
@@ -77,10 +110,13 @@ def scene_calibration(world: "SimWorld", fixed: Sequence[str] = ("front", "side"
         cams[names.get(cam, cam)] = CameraCalibration(role="fixed", regions=regions)
     for cam in wrist:
         cams[names.get(cam, cam)] = CameraCalibration(role="wrist", regions={"gripper": WRIST_GRIPPER_REGION})
+    for cam in depth:
+        key = f"{cam}_depth"
+        cams[names.get(key, key)] = CameraCalibration(role="depth", geometry=camera_geometry(world, cam, width, height))
     objects: dict[str, ObjectAppearance] = {}
     for kind, spec in OBJECT_KINDS.items():
-        names = {o.name for o in world.scene.objects if o.kind == kind and o.name != kind}
-        names |= {alias for alias, k in KIND_ALIASES.items() if k == kind}
+        aliases = {o.name for o in world.scene.objects if o.kind == kind and o.name != kind}
+        aliases |= {alias for alias, k in KIND_ALIASES.items() if k == kind}
         rgb = tuple(int(round(255 * v)) for v in spec.rgba[:3])
-        objects[kind] = ObjectAppearance(rgb=rgb, aliases=tuple(sorted(names)))  # type: ignore[arg-type]
-    return SceneCalibration(cameras=cams, objects=objects)
+        objects[kind] = ObjectAppearance(rgb=rgb, aliases=tuple(sorted(aliases)))  # type: ignore[arg-type]
+    return SceneCalibration(cameras=cams, objects=objects, places=place_volumes(world))

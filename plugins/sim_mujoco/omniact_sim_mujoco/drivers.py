@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import itertools
 import time
-from typing import TYPE_CHECKING, Any, ClassVar, Optional, Sequence
+from typing import TYPE_CHECKING, Any, ClassVar, Literal, Optional, Sequence
 
 from pydantic import Field
 
@@ -218,10 +218,14 @@ class SimCameraConfig(CameraConfig, _WorldFields):
     camera: str = Field(default="front", description="camera name in the scene (tabletop: front, side, wrist; "
                                                       "home: base_camera, overview, living_room_cam)")
     scene: SceneKind = "tabletop"
+    depth: bool = Field(default=False, description="also render depth (read_depth(), float32 metres, aligned to "
+                                                   "the colour image, as a RealSense gives it)")
+    stream: Literal["rgb", "depth"] = Field(default="rgb", description="what read() returns: colour, or depth "
+                                                                      "frames (a depth camera as its own device)")
 
 
 class SimCamera(_WorldUser, Camera):
-    """Offscreen RGB frames of one scene camera (EGL on the CPU)."""
+    """Offscreen RGB (or depth) frames of one scene camera (EGL on the CPU)."""
 
     Config = SimCameraConfig
     config: SimCameraConfig
@@ -247,8 +251,23 @@ class SimCamera(_WorldUser, Camera):
         w = self.world
         cfg = self.config
         sim_time = w.time
+        if cfg.stream == "depth":
+            depth = w.render_depth(cfg.camera, cfg.width, cfg.height)
+            return Frame(image=depth, timestamp=time.monotonic(), camera=self.name, seq=next(self._seq),
+                         sim_time=sim_time, encoding="32FC1")
         image = w.render(cfg.camera, cfg.width, cfg.height)
         return Frame(image=image, timestamp=time.monotonic(), camera=self.name, seq=next(self._seq), sim_time=sim_time)
+
+    def read_depth(self) -> Optional[Frame]:
+        """A depth frame now (float32 metres along the optical axis), or None without ``depth``/``stream``."""
+        cfg = self.config
+        if not (cfg.depth or cfg.stream == "depth"):
+            return None
+        w = self.world
+        sim_time = w.time
+        depth = w.render_depth(cfg.camera, cfg.width, cfg.height)
+        return Frame(image=depth, timestamp=time.monotonic(), camera=self.name, seq=next(self._seq),
+                     sim_time=sim_time, encoding="32FC1")
 
 
 # -- mobile base -------------------------------------------------------------------

@@ -42,14 +42,19 @@ class Episode:
         return self.frames[-1]
 
 
-def _capture(world: "SimWorld", cameras: Sequence[str], label: str, size: tuple[int, int]) -> CapturedFrame:
-    return CapturedFrame(label, world.time, {c: world.render(c, *size) for c in cameras})
+def _capture(world: "SimWorld", cameras: Sequence[str], label: str, size: tuple[int, int],
+             depth: Sequence[str] = ()) -> CapturedFrame:
+    images = {c: world.render(c, *size) for c in cameras}
+    images.update({f"{c}_depth": world.render_depth(c, *size) for c in depth})  # float32 metres
+    return CapturedFrame(label, world.time, images)
 
 
 def run_pick_episode(world: "SimWorld", item: str, source: str, target: str, *,
                      perturbations: Sequence[Perturbation] = (), cameras: Sequence[str] = ("front", "wrist"),
-                     size: tuple[int, int] = (320, 240), capture_phases: bool = True) -> Episode:
-    """Run ``pick_and_place(item, source, target)`` on a tabletop world."""
+                     size: tuple[int, int] = (320, 240), capture_phases: bool = True,
+                     depth: Sequence[str] = ()) -> Episode:
+    """Run ``pick_and_place(item, source, target)`` on a tabletop world. ``depth`` lists cameras whose
+    depth frames are captured too, as ``<camera>_depth``."""
     from .drivers import SimArm, SimGripper
     from .expert import PickAndPlaceRun
 
@@ -61,7 +66,7 @@ def run_pick_episode(world: "SimWorld", item: str, source: str, target: str, *,
         for p in perturbations:
             world.perturbations.schedule(p)
         return _episode(world, cameras, size, capture_phases,
-                        lambda: PickAndPlaceRun(world, arm, gripper, item, source, target).run())
+                        lambda: PickAndPlaceRun(world, arm, gripper, item, source, target).run(), depth)
     finally:
         arm.shutdown()
         gripper.shutdown()
@@ -90,11 +95,11 @@ def run_navigation_episode(world: "SimWorld", place: str, *, perturbations: Sequ
 
 
 def _episode(world: "SimWorld", cameras: Sequence[str], size: tuple[int, int], capture_phases: bool,
-             body: Any) -> Episode:
-    frames = [_capture(world, cameras, "start", size)]
+             body: Any, depth: Sequence[str] = ()) -> Episode:
+    frames = [_capture(world, cameras, "start", size, depth)]
 
     def listener(phase: str, t: float) -> None:
-        frames.append(_capture(world, cameras, phase, size))
+        frames.append(_capture(world, cameras, phase, size, depth))
 
     if capture_phases:
         world.phase_listeners.append(listener)
@@ -106,7 +111,7 @@ def _episode(world: "SimWorld", cameras: Sequence[str], size: tuple[int, int], c
             world.phase_listeners.remove(listener)
     wall, sim = time.perf_counter() - t0, world.time - s0
     world.settle(0.5)
-    frames.append(_capture(world, cameras, "end", size))
+    frames.append(_capture(world, cameras, "end", size, depth))
     return Episode(result=result, oracle=world.oracle(), frames=frames, wall_s=wall, sim_s=sim)
 
 

@@ -68,15 +68,19 @@ class RenderThread:
             self._renderers[key] = mujoco.Renderer(self._model, height=height, width=width)
         return self._renderers[key]
 
-    def render(self, camera: str, width: int, height: int, *, segmentation: bool = False) -> "np.ndarray":
-        """RGB (HxWx3 uint8), or with ``segmentation`` the (HxWx2) object id/type map."""
+    def render(self, camera: str, width: int, height: int, *, segmentation: bool = False,
+               depth: bool = False) -> "np.ndarray":
+        """RGB (HxWx3 uint8), with ``segmentation`` the (HxWx2) object id/type map, with ``depth``
+        the distance along the optical axis in metres (HxW float32, what a depth camera reports)."""
 
         def job() -> "np.ndarray":
             r = self._renderer(width, height)
+            r.disable_segmentation_rendering()
+            r.disable_depth_rendering()
             if segmentation:
                 r.enable_segmentation_rendering()
-            else:
-                r.disable_segmentation_rendering()
+            elif depth:
+                r.enable_depth_rendering()
             with self._lock:
                 r.update_scene(self._data, camera=camera)
             return r.render().copy()

@@ -282,6 +282,12 @@ class SimWorld:
             img = np.clip(noisy, 0, 255).astype(np.uint8)
         return img
 
+    def render_depth(self, camera: str, width: int = 320, height: int = 240) -> "np.ndarray":
+        """A depth frame of ``camera`` now: metres along the optical axis (HxW float32), noise-free."""
+        if camera not in self.camera_names():
+            raise LookupError(f"no camera {camera!r} in the {self.kind} scene; cameras: {', '.join(self.camera_names())}")
+        return self.render_thread.render(camera, width, height, depth=True).astype("float32", copy=False)
+
     def visible_objects(self, camera: str, width: int = 320, height: int = 240, min_pixels: int = 10) -> dict[str, int]:
         """Objects seen by ``camera`` and their pixel counts, from a segmentation
         render: occlusion and field of view decide, as for a real detector."""

@@ -89,7 +89,7 @@ class _Link:
 def main(argv: Optional[list[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="omniact bench monitor_stream", description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="the 8-trial quick set")
-    p.add_argument("--set", choices=["extended", "balanced20"], default="extended", help="built-in trial set")
+    p.add_argument("--set", choices=["extended", "wide", "balanced20"], default="extended", help="built-in trial set")
     p.add_argument("--trials", help="a trial file (JSON, see omniact_bench/benchmarks/monitor_cases.py)")
     p.add_argument("--limit", type=int, default=0, help="run only the first N trials")
     p.add_argument("--quality", type=int, default=90, help="JPEG quality of the stream (IP cameras: 70-95)")
@@ -110,7 +110,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     from omniact_sdk.monitors.base import WatchTask
     from omniact_sdk.monitors.fast import FastMonitor
 
-    ts, fname = _select(args)
+    ts, fname = _select(args)[0]
     fname = fname.replace("monitor", "monitor_stream", 1)
     trials = ts.trials[: args.limit] if args.limit else ts.trials
     print(f"monitor over MJPEG: {ts.name}, {len(trials)} trials, cameras {', '.join(ts.cameras)}, "

@@ -39,12 +39,14 @@ def sim_rig(world: "SimWorld", cameras: Sequence[str] = ("front", "side", "wrist
 
 
 def frame_set(images: dict[str, Any], sim_time: float) -> dict[str, Any]:
+    """Frames by camera name; float images are depth (``32FC1``)."""
     import time as _time
 
     from omniact_sdk.hal.camera import Frame
 
     now = _time.monotonic()
-    return {c: Frame(image=im, timestamp=now, camera=c, sim_time=sim_time) for c, im in images.items()}
+    return {c: Frame(image=im, timestamp=now, camera=c, sim_time=sim_time,
+                     encoding="32FC1" if im.dtype.kind == "f" else "rgb8") for c, im in images.items()}
 
 
 def condition_world(world: "SimWorld", lighting: float, camera_noise: float) -> None:
@@ -57,9 +59,12 @@ def condition_world(world: "SimWorld", lighting: float, camera_noise: float) -> 
         world.perturbations.schedule(Perturbation(kind="camera_noise", magnitude=camera_noise))
 
 
-def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: int) -> dict[str, Any]:
+def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: int,
+                      depth: Sequence[str] = ()) -> dict[str, Any]:
     """One trial as a captured episode: before / during / after frame sets, the
-    skill's result, and the oracle's label (object ends in the target)."""
+    skill's result, and the oracle's label (object ends in the target).
+    ``depth`` lists fixed cameras whose depth streams are captured too (as
+    devices ``<camera>_depth``, in the calibration with their geometry)."""
     from omniact_sim_mujoco.episodes import run_pick_episode
     from omniact_sim_mujoco.expert import resolve_item
     from omniact_sim_mujoco.perturb import Perturbation
@@ -68,12 +73,12 @@ def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: in
     world = SimWorld.tabletop(trial.seed, layout=trial.layout())
     try:
         cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
-                                width, height)
+                                width, height, depth=depth)
         obj = resolve_item(world, trial.item, trial.source) or trial.item
         condition_world(world, trial.lighting, trial.camera_noise)
         perts = [Perturbation(**trial.perturbation)] if trial.perturbation else []
         ep = run_pick_episode(world, trial.item, trial.source, trial.target, perturbations=perts, cameras=cameras,
-                              size=(width, height))
+                              size=(width, height), depth=depth)
         during = [frame_set(f.images, f.sim_time) for f in ep.frames if f.label in ("lift", "carry", "place")]
         return {"calibration": cal, "before": frame_set(ep.frames[0].images, ep.frames[0].sim_time), "during": during,
                 "after": frame_set(ep.final.images, ep.final.sim_time), "result": ep.result,
