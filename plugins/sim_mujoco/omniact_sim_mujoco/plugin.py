@@ -62,13 +62,15 @@ class _Names:
 
         by_world: dict[int, tuple[Any, dict[str, str]]] = {}
         # Home cameras watch navigation, where only "no progress" is judged: no regions needed.
-        merged: dict[str, Any] = {"cameras": {}, "objects": {}}
+        merged: dict[str, Any] = {"cameras": {}, "objects": {}, "places": {}}
         for name, device in runtime.devices.items():
             if not isinstance(device, SimCamera) or device._world is None:
                 continue
             if device._world.kind == "tabletop":
                 world, cams = by_world.setdefault(id(device._world), (device._world, {}))
-                cams[device.config.camera] = name
+                # A depth-stream device is the depth camera of its scene camera (role "depth").
+                key = f"{device.config.camera}_depth" if device.config.stream == "depth" else device.config.camera
+                cams[key] = name
             else:
                 merged["cameras"][name] = {"role": "fixed", "regions": {}}
         if not by_world and not merged["cameras"]:
@@ -77,11 +79,14 @@ class _Names:
 
         for world, cams in by_world.values():
             sample = next(d for d in runtime.devices.values() if isinstance(d, SimCamera) and d._world is world)
-            cal = scene_calibration(world, [c for c in cams if c != "wrist"], [c for c in cams if c == "wrist"],
-                                    width=sample.config.width, height=sample.config.height, names=cams)
+            colour = [c for c in cams if not c.endswith("_depth")]
+            cal = scene_calibration(world, [c for c in colour if c != "wrist"], [c for c in colour if c == "wrist"],
+                                    width=sample.config.width, height=sample.config.height, names=cams,
+                                    depth=[c[:-6] for c in cams if c.endswith("_depth") and c != "wrist_depth"])
             dumped = cal.model_dump(mode="json")
             merged["cameras"].update(dumped["cameras"])
             merged["objects"].update(dumped["objects"])
+            merged["places"].update(dumped["places"])
         return merged
 
 

@@ -59,6 +59,20 @@ def condition_world(world: "SimWorld", lighting: float, camera_noise: float) -> 
         world.perturbations.schedule(Perturbation(kind="camera_noise", magnitude=camera_noise))
 
 
+def trial_perturbations(world: "SimWorld", trial: Any) -> list[Any]:
+    """The trial's perturbation, its target named as the scene names it (a class such as "bowl"
+    becomes the object the call would pick, "bowl_1")."""
+    from omniact_sim_mujoco.expert import resolve_item
+    from omniact_sim_mujoco.perturb import Perturbation
+
+    if not trial.perturbation:
+        return []
+    spec = dict(trial.perturbation)
+    if spec.get("target") and spec["target"] not in world.object_names():
+        spec["target"] = resolve_item(world, spec["target"], trial.source) or spec["target"]
+    return [Perturbation(**spec)]
+
+
 def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: int,
                       depth: Sequence[str] = ()) -> dict[str, Any]:
     """One trial as a captured episode: before / during / after frame sets, the
@@ -67,7 +81,6 @@ def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: in
     devices ``<camera>_depth``, in the calibration with their geometry)."""
     from omniact_sim_mujoco.episodes import run_pick_episode
     from omniact_sim_mujoco.expert import resolve_item
-    from omniact_sim_mujoco.perturb import Perturbation
     from omniact_sim_mujoco.world import SimWorld
 
     world = SimWorld.tabletop(trial.seed, layout=trial.layout())
@@ -76,7 +89,7 @@ def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: in
                                 width, height, depth=depth)
         obj = resolve_item(world, trial.item, trial.source) or trial.item
         condition_world(world, trial.lighting, trial.camera_noise)
-        perts = [Perturbation(**trial.perturbation)] if trial.perturbation else []
+        perts = trial_perturbations(world, trial)
         ep = run_pick_episode(world, trial.item, trial.source, trial.target, perturbations=perts, cameras=cameras,
                               size=(width, height), depth=depth)
         during = [frame_set(f.images, f.sim_time) for f in ep.frames if f.label in ("lift", "carry", "place")]
@@ -133,7 +146,6 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
     ``camera_devices(world)``, if given, returns the active camera devices to
     watch through instead of the sim's own (e.g. drivers reading a stream of
     the world); they are shut down with the rest."""
-    from omniact_sim_mujoco.perturb import Perturbation
     from omniact_sim_mujoco.world import SimWorld
 
     from omniact_sdk.engine import Executor, ExecutorSettings
@@ -147,8 +159,8 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
         cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
                                 width, height)
         condition_world(world, trial.lighting, trial.camera_noise)
-        if trial.perturbation:
-            world.perturbations.schedule(Perturbation(**trial.perturbation))
+        for pert in trial_perturbations(world, trial):
+            world.perturbations.schedule(pert)
         reg = SkillRegistry()
         reg.register(open_loop_pick_and_place())
         step = reg.validate_step({"next_step": {"action": "pick_and_place", "parameters": {
