@@ -33,7 +33,7 @@ import json
 from pathlib import Path
 from typing import Any, Literal, Optional, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_serializer, model_validator
 
 __all__ = ["CameraCalibration", "CameraGeometry", "ObjectAppearance", "PlaceVolume", "SceneCalibration"]
 
@@ -74,6 +74,14 @@ class CameraCalibration(_Closed):
     role: Literal["fixed", "wrist", "depth"] = "fixed"
     regions: dict[str, tuple[float, float, float, float]] = Field(default_factory=dict)
     geometry: Optional[CameraGeometry] = None
+
+    @model_serializer(mode="wrap")
+    def _no_empty_geometry(self, handler: Any) -> Any:
+        # Colour cameras need no geometry: their JSON stays as it was before depth cameras existed.
+        data = handler(self)
+        if isinstance(data, dict) and data.get("geometry") is None:
+            data.pop("geometry", None)
+        return data
 
     @model_validator(mode="after")
     def _depth_has_geometry(self) -> "CameraCalibration":
