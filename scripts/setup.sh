@@ -70,7 +70,8 @@ fi
 
 log "installing build tools"
 "$vpy" -m pip install -q --upgrade pip setuptools wheel
-targets=(-e ".[test,cv,speech,nlu,serve]")
+core_extras="test,cv,speech,nlu,serve"
+targets=(-e ".[$core_extras]")
 for dir in plugins/*/; do
   [ -f "$dir/pyproject.toml" ] || continue
   extras=$("$vpy" - "$dir/pyproject.toml" <<'PY'
@@ -94,6 +95,8 @@ install_torch_cpu() {
   "$vpy" -m pip install -q "torch==${OMNIACT_TORCH_VERSION:-2.13.0}" || log "torch could not be installed: the learned-model tests will skip"
 }
 install_torch_cpu
+# The monitor's learned verdict model (torch, tqdm) only on top of the CPU torch above, never a fresh one.
+if "$vpy" -c "import torch" >/dev/null 2>&1; then targets[1]=".[$core_extras,monitor-learned]"; fi
 log "installing ${targets[*]}"
 "$vpy" -m pip install -q --no-build-isolation "${targets[@]}"
 # LeRobot for plugins/lerobot (record, train and run a learned pick_and_place), CPU only.

@@ -121,11 +121,13 @@ class SimWorld:
 
     # -- construction -----------------------------------------------------
     @classmethod
-    def tabletop(cls, seed: Optional[int] = 0, **kwargs: Any) -> "SimWorld":
+    def tabletop(cls, seed: Optional[int] = 0, layout: Optional[list[tuple[str, str, str]]] = None,
+                 **kwargs: Any) -> "SimWorld":
+        """The tabletop; ``layout`` lists ``(name, kind, container)`` instead of the default objects."""
         from .scene import tabletop_scene
         from .tabletop import TabletopWorld
 
-        return TabletopWorld(tabletop_scene(seed), seed=seed or 0, **kwargs)
+        return TabletopWorld(tabletop_scene(seed, layout), seed=seed or 0, **kwargs)
 
     @classmethod
     def home(cls, seed: Optional[int] = 0, **kwargs: Any) -> "SimWorld":
@@ -279,6 +281,12 @@ class SimWorld:
             noisy = img.astype(np.int16) + rng.normal(0.0, fx["noise"], img.shape).astype(np.int16)
             img = np.clip(noisy, 0, 255).astype(np.uint8)
         return img
+
+    def render_depth(self, camera: str, width: int = 320, height: int = 240) -> "np.ndarray":
+        """A depth frame of ``camera`` now: metres along the optical axis (HxW float32), noise-free."""
+        if camera not in self.camera_names():
+            raise LookupError(f"no camera {camera!r} in the {self.kind} scene; cameras: {', '.join(self.camera_names())}")
+        return self.render_thread.render(camera, width, height, depth=True).astype("float32", copy=False)
 
     def visible_objects(self, camera: str, width: int = 320, height: int = 240, min_pixels: int = 10) -> dict[str, int]:
         """Objects seen by ``camera`` and their pixel counts, from a segmentation

@@ -39,12 +39,14 @@ def sim_rig(world: "SimWorld", cameras: Sequence[str] = ("front", "side", "wrist
 
 
 def frame_set(images: dict[str, Any], sim_time: float) -> dict[str, Any]:
+    """Frames by camera name; float images are depth (``32FC1``)."""
     import time as _time
 
     from omniact_sdk.hal.camera import Frame
 
     now = _time.monotonic()
-    return {c: Frame(image=im, timestamp=now, camera=c, sim_time=sim_time) for c, im in images.items()}
+    return {c: Frame(image=im, timestamp=now, camera=c, sim_time=sim_time,
+                     encoding="32FC1" if im.dtype.kind == "f" else "rgb8") for c, im in images.items()}
 
 
 def condition_world(world: "SimWorld", lighting: float, camera_noise: float) -> None:
@@ -57,23 +59,39 @@ def condition_world(world: "SimWorld", lighting: float, camera_noise: float) -> 
         world.perturbations.schedule(Perturbation(kind="camera_noise", magnitude=camera_noise))
 
 
-def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: int) -> dict[str, Any]:
-    """One trial as a captured episode: before / during / after frame sets, the
-    skill's result, and the oracle's label (object ends in the target)."""
-    from omniact_sim_mujoco.episodes import run_pick_episode
+def trial_perturbations(world: "SimWorld", trial: Any) -> list[Any]:
+    """The trial's perturbation, its target named as the scene names it (a class such as "bowl"
+    becomes the object the call would pick, "bowl_1")."""
     from omniact_sim_mujoco.expert import resolve_item
     from omniact_sim_mujoco.perturb import Perturbation
+
+    if not trial.perturbation:
+        return []
+    spec = dict(trial.perturbation)
+    if spec.get("target") and spec["target"] not in world.object_names():
+        spec["target"] = resolve_item(world, spec["target"], trial.source) or spec["target"]
+    return [Perturbation(**spec)]
+
+
+def run_offline_trial(trial: Any, cameras: Sequence[str], width: int, height: int,
+                      depth: Sequence[str] = ()) -> dict[str, Any]:
+    """One trial as a captured episode: before / during / after frame sets, the
+    skill's result, and the oracle's label (object ends in the target).
+    ``depth`` lists fixed cameras whose depth streams are captured too (as
+    devices ``<camera>_depth``, in the calibration with their geometry)."""
+    from omniact_sim_mujoco.episodes import run_pick_episode
+    from omniact_sim_mujoco.expert import resolve_item
     from omniact_sim_mujoco.world import SimWorld
 
-    world = SimWorld.tabletop(trial.seed)
+    world = SimWorld.tabletop(trial.seed, layout=trial.layout())
     try:
         cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
-                                width, height)
+                                width, height, depth=depth)
         obj = resolve_item(world, trial.item, trial.source) or trial.item
         condition_world(world, trial.lighting, trial.camera_noise)
-        perts = [Perturbation(**trial.perturbation)] if trial.perturbation else []
+        perts = trial_perturbations(world, trial)
         ep = run_pick_episode(world, trial.item, trial.source, trial.target, perturbations=perts, cameras=cameras,
-                              size=(width, height))
+                              size=(width, height), depth=depth)
         during = [frame_set(f.images, f.sim_time) for f in ep.frames if f.label in ("lift", "carry", "place")]
         return {"calibration": cal, "before": frame_set(ep.frames[0].images, ep.frames[0].sim_time), "during": during,
                 "after": frame_set(ep.final.images, ep.final.sim_time), "result": ep.result,
@@ -128,13 +146,12 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
     ``camera_devices(world)``, if given, returns the active camera devices to
     watch through instead of the sim's own (e.g. drivers reading a stream of
     the world); they are shut down with the rest."""
-    from omniact_sim_mujoco.perturb import Perturbation
     from omniact_sim_mujoco.world import SimWorld
 
     from omniact_sdk.engine import Executor, ExecutorSettings
     from omniact_sdk.skills import SkillRegistry
 
-    world = SimWorld.tabletop(trial.seed, realtime_factor=1.0)
+    world = SimWorld.tabletop(trial.seed, layout=trial.layout(), realtime_factor=1.0)
     devices = sim_rig(world, cameras if camera_devices is None else (), width, height)
     try:
         if camera_devices is not None:
@@ -142,8 +159,8 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
         cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
                                 width, height)
         condition_world(world, trial.lighting, trial.camera_noise)
-        if trial.perturbation:
-            world.perturbations.schedule(Perturbation(**trial.perturbation))
+        for pert in trial_perturbations(world, trial):
+            world.perturbations.schedule(pert)
         reg = SkillRegistry()
         reg.register(open_loop_pick_and_place())
         step = reg.validate_step({"next_step": {"action": "pick_and_place", "parameters": {
