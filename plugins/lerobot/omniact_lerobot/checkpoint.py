@@ -52,6 +52,16 @@ def resolve_checkpoint(name: str) -> Path:
     return path
 
 
+def _detect(feats: dict[str, dict]) -> tuple[str, tuple[str, ...]]:
+    """(item, cameras) of a features checkpoint, from its environment-state names (``front.cup_u``...)."""
+    names = feats.get("observation.environment_state", {}).get("names") or []
+    if not names:
+        return ("", ())
+    cams = tuple(dict.fromkeys(n.split(".", 1)[0] for n in names))
+    item = names[0].split(".", 1)[1].rsplit("_", 1)[0]
+    return (item, cams)
+
+
 def load_policy(name: str) -> LoadedPolicy:
     """Load once per process; the same folder is shared by every rollout."""
     path = resolve_checkpoint(name)
@@ -77,7 +87,7 @@ def load_policy(name: str) -> LoadedPolicy:
         joints = tuple(n[:-4] for n in state_names if n.endswith(".pos"))
         cams = {k.split(".", 2)[2]: (int(v["shape"][0]), int(v["shape"][1]))
                 for k, v in feats.items() if k.startswith("observation.images.")}
-        loaded = LoadedPolicy(path=path, policy=policy, pre=pre, post=post, layout=Layout(joints, cams),
+        loaded = LoadedPolicy(path=path, policy=policy, pre=pre, post=post, layout=Layout(joints, cams, _detect(feats)),
                               fps=int(info.get("fps", 10)), tasks=tuple(info.get("tasks", ())), ds_features=feats)
         _cache[key] = loaded
         return loaded

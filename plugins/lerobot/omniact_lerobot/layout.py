@@ -4,7 +4,10 @@
 - observation: ``<joint>.pos`` (rad) for each arm joint, ``gripper.width`` (m),
   and one ``H x W x 3`` image per camera;
 - action: ``<joint>.pos`` (the next joint targets, rad) and ``gripper.width``
-  (the commanded finger opening, m; 0 = close with the grip force).
+  (the commanded finger opening, m; 0 = close with the grip force);
+- optionally (the features variant) ``observation.environment_state``: a
+  colour detector's item centroid and size in each of ``detect``'s camera
+  frames (:mod:`.features`), computed from the pixels at every tick.
 
 ``hw_to_dataset_features`` turns these into the dataset's
 ``observation.state`` / ``observation.images.<camera>`` / ``action``.
@@ -24,6 +27,20 @@ GRIPPER_KEY = "gripper.width"
 class Layout:
     joints: tuple[str, ...]
     cameras: Mapping[str, tuple[int, int]] = field(default_factory=dict)  # name -> (height, width)
+    #: (item, cameras) whose frames feed the detector features; empty: no features
+    detect: tuple[str, tuple[str, ...]] = ("", ())
+
+    @property
+    def env_keys(self) -> list[str]:
+        from .features import feature_names
+
+        item, cams = self.detect
+        return feature_names(item, cams) if item else []
+
+    @property
+    def read_cameras(self) -> tuple[str, ...]:
+        """Every camera an observation reads: the image inputs, then the detector's."""
+        return tuple(dict.fromkeys([*self.cameras, *self.detect[1]]))
 
     @property
     def motor_keys(self) -> tuple[str, ...]:
@@ -58,5 +75,10 @@ class Layout:
         require_lerobot()
         from lerobot.datasets.utils import hw_to_dataset_features
 
-        return {**hw_to_dataset_features(self.action_features, "action", use_video=use_video),
-                **hw_to_dataset_features(self.observation_features, "observation", use_video=use_video)}
+        feats = {**hw_to_dataset_features(self.action_features, "action", use_video=use_video),
+                 **hw_to_dataset_features(self.observation_features, "observation", use_video=use_video)}
+        if self.env_keys:
+            from .features import ENV_KEY, env_feature
+
+            feats[ENV_KEY] = env_feature(self.env_keys)
+        return feats

@@ -69,8 +69,13 @@ def task_text(item: str, target: str) -> str:
 def observe(layout: Layout, arm: "Arm", gripper: "Gripper", cameras: dict[str, "Camera"]) -> dict[str, Any]:
     """One HAL observation as a LeRobot flat dict (what recorder, strategy and Robot adapter share)."""
     obs: dict[str, Any] = layout.state_dict(arm.get_state().joints, gripper.get_state().width)
-    for name, cam in cameras.items():
-        obs[name] = cam.read().image
+    frames = {name: cam.read().image for name, cam in cameras.items()}
+    obs.update({name: img for name, img in frames.items() if name in layout.cameras})
+    item, detect_cams = layout.detect
+    if item:
+        from .features import detect
+
+        obs.update(detect(item, {c: frames[c] for c in detect_cams}))
     return obs
 
 

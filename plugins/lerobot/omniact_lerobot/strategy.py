@@ -99,13 +99,15 @@ class LeRobotGrasp(GraspStrategy):
     def _cameras(ctx: "SkillContext", loaded: "LoadedPolicy", cfg: LeRobotSettings) -> dict[str, Camera]:
         found = ctx.devices_of(Camera)
         out: dict[str, Camera] = {}
-        for name, (h, w) in loaded.layout.cameras.items():
+        for name in loaded.layout.read_cameras:
             dev_name = cfg.cameras.get(name) or name
             cam = found.get(dev_name) or next((c for c in found.values()
                                                if getattr(c.config, "camera", None) == name), None)
             if cam is None:
                 raise LookupError(f"the policy needs camera {name!r}: no camera device {dev_name!r} "
                                   f"(set [settings.lerobot] cameras = {{ {name} = \"DEVICE\" }})")
+            # detector-only cameras may have any size (its features are fractions of the image)
+            h, w = loaded.layout.cameras.get(name, (cam.config.height, cam.config.width))
             if (cam.config.height, cam.config.width) != (h, w):
                 raise LookupError(f"camera {cam.name!r} gives {cam.config.height}x{cam.config.width} images, the "
                                   f"policy was trained on {h}x{w}: set its height and width")

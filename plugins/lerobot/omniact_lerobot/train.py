@@ -63,6 +63,7 @@ class TrainSummary:
 
 
 def _act_config(cfg: TrainConfig) -> Any:
+    from lerobot.configs.types import NormalizationMode
     from lerobot.policies.act.configuration_act import ACTConfig
 
     if cfg.n_action_steps > cfg.chunk_size:
@@ -71,7 +72,10 @@ def _act_config(cfg: TrainConfig) -> Any:
                      n_heads=cfg.n_heads, dim_feedforward=cfg.dim_feedforward, n_encoder_layers=cfg.n_encoder_layers,
                      n_vae_encoder_layers=cfg.n_vae_encoder_layers, latent_dim=cfg.latent_dim,
                      kl_weight=cfg.kl_weight, vision_backbone=cfg.backbone, pretrained_backbone_weights=None, optimizer_lr=cfg.lr,
-                     optimizer_lr_backbone=cfg.lr, device="cpu", push_to_hub=False)
+                     optimizer_lr_backbone=cfg.lr, device="cpu", push_to_hub=False,
+                     # ACT's default leaves observation.environment_state (the detector features) unscaled
+                     normalization_mapping={"VISUAL": NormalizationMode.MEAN_STD, "STATE": NormalizationMode.MEAN_STD,
+                                            "ENV": NormalizationMode.MEAN_STD, "ACTION": NormalizationMode.MEAN_STD})
 
 
 def train_policy(dataset_root: str | Path, out: str | Path, cfg: TrainConfig, *,

@@ -34,6 +34,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     tr.add_argument("--workers", type=int, default=1, help="data-loading processes")
     tr.add_argument("--max-minutes", type=float, default=None, help="stop after this wall time")
     tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--chunk-size", type=int, default=10, help="actions predicted per inference")
+    tr.add_argument("--n-action-steps", type=int, default=5, help="actions executed before the next inference")
+    ft = sub.add_parser("features", help="copy a recorded dataset with the cup detector's features from its "
+                        "camera frames as observation.environment_state (images dropped unless --keep-images)")
+    ft.add_argument("--dataset", required=True, help="an image dataset (omniact lerobot record)")
+    ft.add_argument("--out", required=True, help="the features dataset folder")
+    ft.add_argument("--item", default="cup")
+    ft.add_argument("--cameras", default="front,wrist", help="cameras the detector reads")
+    ft.add_argument("--keep-images", action="store_true")
+    ft.add_argument("--overwrite", action="store_true")
 
 
 class _Bar:
@@ -90,7 +100,8 @@ def _train(args: argparse.Namespace) -> int:
     from ..train import TrainConfig, train_policy
 
     cfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, lr=args.lr, threads=args.threads, workers=args.workers,
-                      max_minutes=args.max_minutes, seed=args.seed)
+                      max_minutes=args.max_minutes, seed=args.seed, chunk_size=args.chunk_size,
+                      n_action_steps=args.n_action_steps)
     bar = _Bar(cfg.steps, "steps")
     try:
         summary = train_policy(args.dataset, args.out, cfg,
@@ -104,12 +115,41 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _features(args: argparse.Namespace) -> int:
+    from ..features import derive_dataset
+
+    try:
+        with _Closing(_Bar(1, "episodes")) as bar:
+            def progress(n: int, total: int) -> None:
+                bar.total = total
+                bar.update(n)
+            summary = derive_dataset(args.dataset, args.out, item=args.item,
+                                     cameras=tuple(c for c in args.cameras.split(",") if c),
+                                     keep_images=args.keep_images, overwrite=args.overwrite, progress=progress)
+    except (FileExistsError, ValueError) as exc:
+        print(f"omniact lerobot features: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(summary))
+    return 0
+
+
+class _Closing:
+    def __init__(self, bar: _Bar) -> None:
+        self.bar = bar
+
+    def __enter__(self) -> _Bar:
+        return self.bar
+
+    def __exit__(self, *exc: object) -> None:
+        self.bar.close()
+
+
 def run(args: argparse.Namespace) -> int:
     from omniact_sdk.errors import MissingExtraError
 
-    actions = {"record": _record, "train": _train}
+    actions = {"record": _record, "train": _train, "features": _features}
     if args.action not in actions:
-        print("usage: omniact lerobot {record,train} ... (omniact lerobot ACTION --help)", file=sys.stderr)
+        print("usage: omniact lerobot {record,features,train} ... (omniact lerobot ACTION --help)", file=sys.stderr)
         return 2
     try:
         return actions[args.action](args)
