@@ -13,6 +13,10 @@ post-check caught, plus its false alarms.
     nice -n 5 .venv/bin/python benchmarks/lerobot_eval.py --out benchmarks/results/lerobot_eval.json \
         --seeds 20 --executors policy,expert
     nice -n 5 .venv/bin/python benchmarks/lerobot_eval.py --out benchmarks/results/lerobot_eval.json --timing-only
+
+``--checkpoint act_cup_basket_features`` evaluates the detector-features variant
+(``benchmarks/results/lerobot_eval.json``); the image-only ``act_cup_basket``
+result is ``benchmarks/results/lerobot_eval_images.json``.
 """
 
 from __future__ import annotations
@@ -115,6 +119,18 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def policy_inputs(checkpoint: str) -> dict[str, Any]:
+    """What the checkpoint observes (from its own feature list): no simulator state is among them."""
+    from omniact_lerobot.checkpoint import load_policy
+
+    p = load_policy(checkpoint)
+    feats = p.ds_features
+    return {"observation.state": feats.get("observation.state", {}).get("names"),
+            "images": {c: list(hw) for c, hw in p.layout.cameras.items()},
+            "observation.environment_state": feats.get("observation.environment_state", {}).get("names"),
+            "detector_cameras": list(p.layout.detect[1])}
+
+
 def time_inference(checkpoint: str, n: int = 60) -> dict[str, Any]:
     """Per-tick cost of the policy on this CPU, outside the simulator: the strategy's own path
     (``build_dataset_frame`` + lerobot's ``predict_action``) on real 64x80 frames; ``model`` forces
@@ -198,7 +214,8 @@ def main(argv: Optional[list[str]] = None) -> int:
                       file=sys.stderr, flush=True)
     report = {"what": "pick_and_place of the cup into the basket, learned ACT policy vs scripted expert, MuJoCo "
                       "tabletop, seeds 2000.. (training used 1000-1059); monitor = FastMonitor.verify post-check",
-              "checkpoint": args.checkpoint, "seeds": args.seeds, "perturbations": PERTURBATIONS,
+              "checkpoint": args.checkpoint, "policy_inputs": policy_inputs(args.checkpoint),
+              "seeds": args.seeds, "perturbations": PERTURBATIONS,
               "summary": summarise(rows), "wall_s": round(time.perf_counter() - t0, 1),
               "inference": time_inference(args.checkpoint),
               "cpu": "2 shared cores, torch 1 thread, other jobs running", "runs": rows}

@@ -56,6 +56,8 @@ class LeRobotSettings(BaseModel):
     max_seconds: float = Field(default=25.0, gt=0, description="give up (TIMEOUT) after this much control time")
     tail_seconds: float = Field(default=1.0, ge=0, description="keep running this long after the release")
     close_below: float = Field(default=0.01, ge=0, description="m: a gripper command under this closes with grip_force")
+    open_above: float = Field(default=0.03, ge=0, description="m: once closing, only a command over this opens "
+                              "again (a regressed command wavers around the close threshold while it holds)")
     grip_force: float = Field(default=40.0, gt=0, description="N")
     joint_speed: Optional[float] = Field(default=None, gt=0, description="rad/s per move (None: the arm's limit)")
     check_task: bool = Field(default=True, description="refuse instructions the policy was not trained on")
@@ -184,6 +186,8 @@ class _Rollout:
                             self.gripper.close(force=self.cfg.grip_force, wait=False)
                             closing, last_width = True, 0.0
                             self._phase("grasp")
+                    elif closing and width <= self.cfg.open_above:
+                        pass  # keep squeezing: a wavering command is not a release
                     elif last_width is None or abs(width - last_width) > 0.004:
                         self.gripper.move_to(min(max(width, 0.0), max_width), wait=False)
                         closing, last_width = False, width

@@ -193,3 +193,22 @@ def test_a_monitor_halt_through_the_executor_stops_the_policy(sim_devices: dict[
     # at most the command of the tick in progress when the halt came (the latch refuses any later one)
     assert len(moves) <= seen["moves"] + 1
     assert moves[-1] - seen["halt"] <= 0.1 + 1e-6
+
+
+def test_a_wavering_close_command_keeps_squeezing(sim_devices: dict[str, Any], tiny_checkpoint: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """A regressed gripper command flickers around the close threshold while it holds: once
+    closing, only a command over ``open_above`` opens the fingers again."""
+    from omniact_lerobot import strategy
+
+    widths = iter([0.08, 0.0, 0.02, 0.005, 0.025, 0.0, 0.06] + [0.08] * 100)
+    arm, gripper = sim_devices["arm"], sim_devices["gripper"]
+    hold = {f"{j}.pos": q for j, q in zip(arm.joint_names, arm.get_state().joints)}
+    monkeypatch.setattr(strategy._Rollout, "_act", lambda self, obs: {**hold, "gripper.width": next(widths)})
+    calls: list[str] = []
+    real_close, real_move = gripper.close, gripper.move_to
+    monkeypatch.setattr(gripper, "close", lambda *a, **k: (calls.append("close"), real_close(*a, **k))[1])
+    monkeypatch.setattr(gripper, "move_to", lambda w, *a, **k: (calls.append(f"open {w:.2f}"), real_move(w, *a, **k))[1])
+    result = PickAndPlace().execute(CUP, _ctx(sim_devices, tiny_checkpoint, max_seconds=1.0))
+    assert calls == ["open 0.08", "close", "open 0.06", "open 0.08"], calls
+    assert result.code.value == "FAILED"  # nothing between the fingers: never held
