@@ -10,7 +10,7 @@ shows, per executor: success, claimed success, silent failures (the skill
 claims success, the world says otherwise) and how many of those the monitor's
 post-check caught, plus its false alarms.
 
-    nice -n 5 .venv/bin/python benchmarks/lerobot_eval.py --out benchmarks/results/lerobot_eval.json \
+    nice -n 5 .venv/bin/python benchmarks/lerobot_eval.py --out benchmarks/results/lerobot_eval.json --checkpoint act_cup_basket_features \
         --seeds 20 --executors policy,expert
     nice -n 5 .venv/bin/python benchmarks/lerobot_eval.py --out benchmarks/results/lerobot_eval.json --timing-only
 
@@ -190,7 +190,7 @@ def time_inference(checkpoint: str, n: int = 60) -> dict[str, Any]:
 def main(argv: Optional[list[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="benchmarks/results/lerobot_eval.json")
-    ap.add_argument("--checkpoint", default="act_cup_basket")
+    ap.add_argument("--checkpoint", default="act_cup_basket_features")
     ap.add_argument("--seeds", type=int, default=20, help="seeds 2000.. (each run clean and perturbed)")
     ap.add_argument("--max-seconds", type=float, default=20.0)
     ap.add_argument("--executors", default="expert,policy")

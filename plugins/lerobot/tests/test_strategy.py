@@ -206,9 +206,24 @@ def test_a_wavering_close_command_keeps_squeezing(sim_devices: dict[str, Any], t
     hold = {f"{j}.pos": q for j, q in zip(arm.joint_names, arm.get_state().joints)}
     monkeypatch.setattr(strategy._Rollout, "_act", lambda self, obs: {**hold, "gripper.width": next(widths)})
     calls: list[str] = []
+    inside: list[int] = []  # the driver's close() may move the fingers itself: count the strategy's calls only
     real_close, real_move = gripper.close, gripper.move_to
-    monkeypatch.setattr(gripper, "close", lambda *a, **k: (calls.append("close"), real_close(*a, **k))[1])
-    monkeypatch.setattr(gripper, "move_to", lambda w, *a, **k: (calls.append(f"open {w:.2f}"), real_move(w, *a, **k))[1])
+
+    def close(*a: Any, **k: Any) -> Any:
+        calls.append("close")
+        inside.append(1)
+        try:
+            return real_close(*a, **k)
+        finally:
+            inside.pop()
+
+    def move_to(w: float, *a: Any, **k: Any) -> Any:
+        if not inside:
+            calls.append(f"open {w:.2f}")
+        return real_move(w, *a, **k)
+
+    monkeypatch.setattr(gripper, "close", close)
+    monkeypatch.setattr(gripper, "move_to", move_to)
     result = PickAndPlace().execute(CUP, _ctx(sim_devices, tiny_checkpoint, max_seconds=1.0))
     assert calls == ["open 0.08", "close", "open 0.06", "open 0.08"], calls
     assert result.code.value == "FAILED"  # nothing between the fingers: never held
