@@ -56,6 +56,8 @@ class LeRobotSettings(BaseModel):
     max_seconds: float = Field(default=25.0, gt=0, description="give up (TIMEOUT) after this much control time")
     tail_seconds: float = Field(default=1.0, ge=0, description="keep running this long after the release")
     close_below: float = Field(default=0.01, ge=0, description="m: a gripper command under this closes with grip_force")
+    open_above: float = Field(default=0.03, ge=0, description="m: once closing, only a command over this opens "
+                              "again (a regressed command wavers around the close threshold while it holds)")
     grip_force: float = Field(default=40.0, gt=0, description="N")
     joint_speed: Optional[float] = Field(default=None, gt=0, description="rad/s per move (None: the arm's limit)")
     check_task: bool = Field(default=True, description="refuse instructions the policy was not trained on")
@@ -99,13 +101,15 @@ class LeRobotGrasp(GraspStrategy):
     def _cameras(ctx: "SkillContext", loaded: "LoadedPolicy", cfg: LeRobotSettings) -> dict[str, Camera]:
         found = ctx.devices_of(Camera)
         out: dict[str, Camera] = {}
-        for name, (h, w) in loaded.layout.cameras.items():
+        for name in loaded.layout.read_cameras:
             dev_name = cfg.cameras.get(name) or name
             cam = found.get(dev_name) or next((c for c in found.values()
                                                if getattr(c.config, "camera", None) == name), None)
             if cam is None:
                 raise LookupError(f"the policy needs camera {name!r}: no camera device {dev_name!r} "
                                   f"(set [settings.lerobot] cameras = {{ {name} = \"DEVICE\" }})")
+            # detector-only cameras may have any size (its features are fractions of the image)
+            h, w = loaded.layout.cameras.get(name, (cam.config.height, cam.config.width))
             if (cam.config.height, cam.config.width) != (h, w):
                 raise LookupError(f"camera {cam.name!r} gives {cam.config.height}x{cam.config.width} images, the "
                                   f"policy was trained on {h}x{w}: set its height and width")
@@ -182,6 +186,8 @@ class _Rollout:
                             self.gripper.close(force=self.cfg.grip_force, wait=False)
                             closing, last_width = True, 0.0
                             self._phase("grasp")
+                    elif closing and width <= self.cfg.open_above:
+                        pass  # keep squeezing: a wavering command is not a release
                     elif last_width is None or abs(width - last_width) > 0.004:
                         self.gripper.move_to(min(max(width, 0.0), max_width), wait=False)
                         closing, last_width = False, width
