@@ -69,3 +69,15 @@ def test_importing_the_package_does_not_import_memory():
     code = "import sys, omniact_sdk; print(any(m.startswith('omniact_sdk.memory') for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_store_memory_category_follows_the_users_words_unless_given() -> None:
+    from omniact_sdk.memory.plugin import StoreMemoryParams
+    from omniact_sdk.memory.records import Category
+
+    assert StoreMemoryParams(content="I don't drink coffee after 3pm").category is Category.FORBIDDEN_ITEM
+    assert StoreMemoryParams(content="grandma is allergic to peanuts").category is Category.FORBIDDEN_ITEM
+    assert StoreMemoryParams(content="always ask me before you throw anything away").category is Category.DECISION_RULE
+    assert StoreMemoryParams(content="my favorite color is blue").category is Category.SOFT_PREFERENCE
+    assert StoreMemoryParams(content="my sister visits on Sundays").category is Category.FACT
+    assert StoreMemoryParams(content="no sugar", category="hard_preference").category is Category.HARD_PREFERENCE

@@ -135,3 +135,41 @@ def test_templates_only_mode_skips_the_model(registry: Any) -> None:
 def test_understanding_option_is_checked() -> None:
     with pytest.raises(ValueError, match="understanding"):
         IntentPlanner(understanding="vibes")
+
+
+@pytest.mark.parametrize("request_text, expected", [
+    # A message for another machine: the recipient keeps its head noun.
+    ("tell the kitchen robot that dinner prep starts at six",
+     [("send_agent_message", {"recipient": "kitchen robot", "message": "dinner prep starts at six"})]),
+    # Carried on the tray, and "it" after a placement.
+    ("take the cup on your tray over to the sofa", [("navigate_to", {"target_location": "sofa", "with_item": "cup"})]),
+    ("put the sponge on your tray then bring it to the kitchen",
+     [("pick_and_place", {"item_name": "sponge", "target": "tray"}),
+      ("navigate_to", {"target_location": "kitchen", "with_item": "sponge"})]),
+    # A remark says where the thing is; it is not done again.
+    ("the book is in the basket, move it to the table",
+     [("pick_and_place", {"item_name": "book", "source": "basket", "target": "table"})]),
+    # Dates by month name, the year said once for both.
+    ("show me my events from April 1st to April 3rd 2026",
+     [("calendar_events", {"start": "2026-04-01", "end": "2026-04-03"})]),
+])
+def test_messages_carrying_remarks_and_dates(planner: IntentPlanner, registry: Any, request_text: str,
+                                             expected: list[tuple[str, dict[str, Any]]]) -> None:
+    calls, question = _plan(planner, registry, request_text)
+    assert question is None
+    assert [(a, {k: v for k, v in p.items() if k in e}) for (a, p), (_, e) in zip(calls, expected)] == expected
+    assert len(calls) == len(expected)
+
+
+def test_a_stored_statement_keeps_its_subject_and_negation(planner: IntentPlanner, registry: Any) -> None:
+    calls, _ = _plan(planner, registry, "remember that I don't drink coffee after 3pm")
+    assert calls and calls[0][0] == "store_memory"
+    assert calls[0][1]["content"].lower() == "i don't drink coffee after 3pm"
+
+
+def test_a_date_without_a_year_is_not_guessed() -> None:
+    from omniact_sdk.planners.intent.semantic import _calendar_dates
+
+    assert _calendar_dates(["my", "calendar", "for", "14", "march"]) == []
+    assert [d for d, _ in _calendar_dates(["march", "14", "2026"])] == ["2026-03-14"]
+    assert _calendar_dates(["may", "i", "come"]) == []

@@ -1093,6 +1093,13 @@ class SemanticParser:
                 if m:
                     f.slots[spec.name] = m.group(0)
                     f.used.update(range(date, date + 3))
+            if spec.name not in f.slots:
+                # "March 14, 2026", "from April 1st to April 3rd 2026": the first date starts, the second ends.
+                dates = _calendar_dates(toks)
+                at = 1 if spec.name == "end" else 0
+                if len(dates) > at and not set(dates[at][1]) & f.used:
+                    f.slots[spec.name] = dates[at][0]
+                    f.used.update(dates[at][1])
 
     def _fill_free_text(self, skill: str, specs: Mapping[str, FieldSpec], toks: list[str], f: _Fill,
                         cue: set[str]) -> None:
@@ -1233,6 +1240,50 @@ def _open_if_unnamed(spec: FieldSpec, world: Mapping[str, Sequence[str]]) -> Fie
     if any(world.get(key) for key in resolve_vocabulary(spec.vocabulary, world)):
         return spec
     return replace(spec, vocabulary=())
+
+
+_MONTHS = {m: i + 1 for i, m in enumerate(
+    "january february march april may june july august september october november december".split())}
+_MONTHS.update({m[:3]: i for m, i in list(_MONTHS.items())})
+_MONTHS["sept"] = 9
+
+
+def _calendar_dates(toks: Sequence[str]) -> list[tuple[str, list[int]]]:
+    """Dates named by month and day, with a year said once for all of them ("April 1st
+    to April 3rd 2026"): ISO strings and the tokens they use. No year, no date: the
+    planner does not guess which year a person means."""
+    found: list[tuple[int, int, Optional[int], list[int]]] = []  # month, day, year, tokens
+    i = 0
+    while i < len(toks):
+        t = toks[i]
+        month = _MONTHS.get(t) if t != "may" or (i + 1 < len(toks) and re.fullmatch(r"\d{1,2}(?:st|nd|rd|th)?", toks[i + 1])) \
+            else None
+        if month is None:
+            i += 1
+            continue
+        day_at = i + 1 if i + 1 < len(toks) and re.fullmatch(r"\d{1,2}(?:st|nd|rd|th)?", toks[i + 1]) else None
+        if day_at is None and i >= 1 and re.fullmatch(r"\d{1,2}(?:st|nd|rd|th)?", toks[i - 1]):
+            day_at = i - 1  # "14 March 2026"
+        if day_at is None:
+            i += 1
+            continue
+        day = int(re.match(r"\d+", toks[day_at]).group(0))  # type: ignore[union-attr]
+        used = sorted({i, day_at})
+        year = None
+        nxt = max(used) + 1
+        if nxt < len(toks) and re.fullmatch(r"(?:19|20)\d{2}", toks[nxt]):
+            year = int(toks[nxt])
+            used.append(nxt)
+        if 1 <= day <= 31:
+            found.append((month, day, year, used))
+        i = max(used) + 1
+    years = [y for _, _, y, _ in found if y is not None]
+    out = []
+    for month, day, year, used in found:
+        year = year or (years[-1] if years else None)
+        if year is not None:
+            out.append((f"{year:04d}-{month:02d}-{day:02d}", used))
+    return out
 
 
 def _properties(skill: "Skill") -> dict[str, Any]:
