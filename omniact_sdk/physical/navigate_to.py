@@ -71,12 +71,14 @@ class NavigateTo(Skill):
         'come over to the sofa',
         'come to the kitchen',
         'scoot over to the entrance',
-        # What the robot carries: "<on your tray>" is a value, not a word of the skill (a
-        # question "is the pillbox on the tray?" must stay a look).
-        'take the cup <on your tray> to the kitchen',
-        'bring the bottle <on your tray> over to the sofa',
-        'carry it <on your tray> to the living room',
-        'deliver the pillbox <on your tray> to the entrance',
+        'go stand next to the couch',
+        # What the robot carries: "<on your tray>" and the thing are values, not words of
+        # the skill (a question "is the pillbox on the tray?" must stay a look, and "move
+        # my pillbox" a pick), and no thing of this home is named.
+        'take the <plate> <on your tray> to the kitchen',
+        'bring the <snacks> <on your tray> over to the couch',
+        'carry it <on your tray> to the hallway',
+        'deliver the <parcel> <on your tray> to the front door',
     )
     sentences = (
         "(go|move|navigate|drive|head) [over] to [the] {target_location} [area]",

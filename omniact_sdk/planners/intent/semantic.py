@@ -657,9 +657,14 @@ class SemanticParser:
         self._check_options(specs, f)
         # A name another slot's value was read from ("home" of "to *home* mode" is the option)
         # is explained whole: the rest of it ("mode") says what kind of value that was.
+        values = {str(v).lower() for v in f.slots.values()}
         for m in mentions:
             span = set(range(m.start, m.end))
             if span & f.unclaimed and span & f.used:
+                f.unclaimed -= span
+                f.used |= span
+            elif not span & f.used and any(e.canonical.lower() in values for e in m.entries):
+                # "what temperature is the water heater at": the same thing named twice.
                 f.unclaimed -= span
                 f.used |= span
         self._carrier_named(specs, toks, mentions, f)

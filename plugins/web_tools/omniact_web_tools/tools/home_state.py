@@ -91,6 +91,8 @@ class HomeState(WebTool):
         'check the state of the sensor',
         'are the lights still on',
         'is the air conditioner running',
+        'did I leave the garage light on',
+        'did someone switch off the porch lamp',
     )
     sentences = (
         "(is|are) [the] {entity_id} (on|off|open|closed)",
