@@ -93,6 +93,16 @@ def plot(summary: dict[str, Any], path: Path) -> Optional[Path]:
     return path
 
 
+def executor_settings(executor: str) -> dict[str, dict[str, Any]]:
+    """The [settings.*] sections that select who runs ``pick_and_place``."""
+    if executor == "scripted":
+        return {}
+    kind, _, checkpoint = executor.partition(":")
+    if kind != "lerobot" or not checkpoint:
+        raise ValueError(f"unknown executor {executor!r}; use 'scripted' or 'lerobot:CHECKPOINT'")
+    return {"skills": {"pick_and_place": "lerobot"}, "lerobot": {"checkpoint": checkpoint}}
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="omniact bench tasks", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -102,6 +112,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--runs", metavar="LIST", help="comma-separated run indices (default: every run of a task)")
     parser.add_argument("--quick", action="store_true",
                         help="CI size: the paper's six example tasks, their first perturbed run only")
+    parser.add_argument("--executor", default="scripted", metavar="NAME",
+                        help="who runs pick_and_place: 'scripted' (the deployment's default) or "
+                             "'lerobot:CHECKPOINT' (the learned policy, [settings.lerobot] checkpoint)")
     parser.add_argument("--out", default="benchmarks/results", help="folder for tasks.json/csv/png")
     parser.add_argument("--keep-runs", metavar="DIR", help="keep every run folder under DIR (default: deleted)")
     args = parser.parse_args(argv)
@@ -113,6 +126,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     bad = [c for c in configs if c not in CONFIGS]
     if bad:
         parser.error(f"unknown configuration(s) {bad}; choose from {', '.join(CONFIGS)}")
+    try:
+        settings = executor_settings(args.executor)
+    except ValueError as exc:
+        parser.error(str(exc))
     suite = load_suite(args.suite)
     tasks = suite.tasks
     if args.tasks or args.quick:
@@ -135,7 +152,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     done = 0
     try:
         for cfg in configs:
-            with TaskRunner(suite, config=cfg, runs_root=runs_root / cfg) as runner:
+            with TaskRunner(suite, config=cfg, runs_root=runs_root / cfg, settings=settings) as runner:
                 for task, index in plan:
                     try:
                         rec = runner.run(task, index)
@@ -158,7 +175,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     result = {
         "suite": suite.name, "tasks": len(tasks), "runs": round(len(plan) / max(1, len(tasks)), 2),
         "runs_per_config": len(plan), "runs_total": len(rows), "quick": args.quick,
-        "wall_s": round(time.monotonic() - t_start, 1),
+        "wall_s": round(time.monotonic() - t_start, 1), "executor": args.executor,
         "command": "omniact bench tasks " + " ".join(argv if argv is not None else sys.argv[1:]),
         "note": "simulation with a scripted expert and the offline intent planner, not the paper's real-world setting",
         "configs": summary,

@@ -81,7 +81,8 @@ class TaskRunner:
                  on_event: Optional[Callable[["AgentEvent"], None]] = None,
                  monitor: Optional[dict[str, Any]] = None, max_steps: int = 30,
                  speech_out: Optional[Callable[[str], Any]] = None,
-                 memory: Optional[dict[str, Any]] = None, simulator: Optional["Simulator"] = None) -> None:
+                 memory: Optional[dict[str, Any]] = None, simulator: Optional["Simulator"] = None,
+                 settings: Optional[dict[str, dict[str, Any]]] = None) -> None:
         if config not in CONFIGS:
             raise ValueError(f"unknown configuration {config!r}; choose one of {', '.join(CONFIGS)}")
         self.suite = suite
@@ -93,6 +94,9 @@ class TaskRunner:
         self.speech_out = speech_out  # where `speak` goes (e.g. WAV files); None: logged
         # The [memory] section; the default, a fresh in-memory store per run, keeps runs independent.
         self.memory = memory or {"backend": "memory"}
+        # Extra [settings.*] sections merged over the embedded deployment's, e.g. an executor:
+        # {"skills": {"pick_and_place": "lerobot"}, "lerobot": {"checkpoint": "..."}}.
+        self.settings = settings or {}
         self._broker: Any = None
         self.simulator = simulator or find_simulator()  # the one a plugin registers (omniact_register_simulators)
 
@@ -126,6 +130,8 @@ class TaskRunner:
         if self.config == "open_loop":
             data["planner"] = {"name": "open_loop"}
         data["memory"] = dict(self.memory)
+        for section, values in self.settings.items():
+            data["settings"][section] = {**(data["settings"].get(section) or {}), **values}
         if self.monitor_section is not None:
             data["monitor"] = self.monitor_section
         return parse_deployment(data, source=f"suite {self.suite.name} task {task.id}")
