@@ -114,8 +114,9 @@ def sweep(executor: str, configs: list[str], rows_path: Path, tasks: tuple[str, 
 def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     groups: dict[str, dict[str, Any]] = {}
     for r in rows:
-        g = groups.setdefault(r["executor"], {}).setdefault(r["config"], [])
-        g.append(r)
+        groups.setdefault(r["executor"], {}).setdefault(r["config"], []).append(r)
+        if r["executor"].startswith("lerobot:"):  # every learned checkpoint together: the learned executor
+            groups.setdefault("lerobot", {}).setdefault(r["config"], []).append(r)
     out: dict[str, Any] = {}
     for ex, by_cfg in groups.items():
         out[ex] = {}
