@@ -41,7 +41,7 @@ PERTURBATIONS: list[Optional[dict[str, Any]]] = [
 
 
 def run_one(executor: str, seed: int, perturbation: Optional[dict[str, Any]], checkpoint: str,
-            max_seconds: float) -> dict[str, Any]:
+            max_seconds: float, target: str = "basket") -> dict[str, Any]:
     import torch
 
     from omniact_bench.benchmarks.sim_trials import frame_set, scene_calibration
@@ -75,7 +75,7 @@ def run_one(executor: str, seed: int, perturbation: Optional[dict[str, Any]], ch
                                                       "lerobot": {"checkpoint": checkpoint,
                                                                   "max_seconds": max_seconds}})
         ctx.resources[STRATEGY_BOOK] = StrategyBook([ScriptedExpertGrasp(), LeRobotGrasp()])
-        params = PickAndPlaceParams(item_name="cup", source="table", target="basket")
+        params = PickAndPlaceParams(item_name="cup", source="table", target=target)
         t0, s0 = time.perf_counter(), world.time
         result = PickAndPlace().execute(params, ctx)
         wall, sim = time.perf_counter() - t0, world.time - s0
@@ -83,7 +83,7 @@ def run_one(executor: str, seed: int, perturbation: Optional[dict[str, Any]], ch
         after = frame_set({c: world.render(c, 320, 240) for c in ("front", "side")}, world.time)
         where = world.oracle().location("cup")
         ver = FastMonitor(cal).verify(WatchTask("pick_and_place", params.model_dump()), before, [], after)
-        success = where == "basket"
+        success = where == target
         return {"executor": executor, "seed": seed, "perturbation": (perturbation or {}).get("kind", ""),
                 "code": result.code.value, "claimed": result.ok, "success": success, "final_location": where,
                 "silent_failure": result.ok and not success, "monitor_achieved": ver.achieved,
@@ -192,6 +192,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     ap.add_argument("--out", default="benchmarks/results/lerobot_eval.json")
     ap.add_argument("--checkpoint", default="act_cup_basket_features")
     ap.add_argument("--seeds", type=int, default=20, help="seeds 2000.. (each run clean and perturbed)")
+    ap.add_argument("--target", default="basket", help="where the cup goes (the checkpoint's task)")
     ap.add_argument("--max-seconds", type=float, default=20.0)
     ap.add_argument("--executors", default="expert,policy")
     ap.add_argument("--timing-only", action="store_true", help="only (re)measure inference time into --out")
@@ -207,7 +208,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     for ex in args.executors.split(","):
         for i in range(args.seeds):
             for pert in (None, PERTURBATIONS[i % len(PERTURBATIONS)]):
-                row = run_one(ex, 2000 + i, pert, args.checkpoint, args.max_seconds)
+                row = run_one(ex, 2000 + i, pert, args.checkpoint, args.max_seconds, args.target)
                 rows.append(row)
                 print(json.dumps({k: row[k] for k in ("executor", "seed", "perturbation", "code", "success",
                                                       "final_location", "monitor_achieved", "wall_s")}),
