@@ -271,17 +271,20 @@ def load_exemplars() -> list[tuple[str, str]]:
 
 
 def train(encoder: "SentenceEncoder", items: Sequence[tuple[str, str]], *, l2: float = 1e-3,
-          steps: int = 600, lr: float = 0.5, seed: int = 0) -> dict[str, Any]:
+          steps: int = 600, lr: float = 0.5, seed: int = 0, labels: Sequence[str] = LABELS,
+          fmt: str = "omniact-durable-reader/1") -> dict[str, Any]:
     """Softmax regression on (text, label) pairs by full-batch gradient descent
-    with Adam; deterministic for a given seed. Returns the weights dict."""
+    with Adam; deterministic for a given seed. Returns the weights dict.
+    ``labels``: the classes (the durable reader's by default; the update
+    reader of :mod:`.updates` trains two)."""
     import numpy as np
 
     texts = [t for t, _ in items]
-    y = np.asarray([LABELS.index(lab) for _, lab in items])
+    y = np.asarray([list(labels).index(lab) for _, lab in items])
     x = np.hstack([np.asarray(encoder.encode(texts)),
                    np.asarray([form_features(t) for t in texts], dtype=np.float32)]).astype(np.float64)
     n, d = x.shape
-    k = len(LABELS)
+    k = len(labels)
     rng = np.random.default_rng(seed)
     w = rng.normal(0, 0.01, (d, k))
     b = np.zeros(k)
@@ -303,7 +306,7 @@ def train(encoder: "SentenceEncoder", items: Sequence[tuple[str, str]], *, l2: f
             v *= 0.999
             v += 0.001 * grad * grad
             param -= lr * 0.1 * (m / (1 - 0.9 ** t)) / (np.sqrt(v / (1 - 0.999 ** t)) + 1e-8)
-    return {"format": "omniact-durable-reader/1", "encoder": encoder.name, "labels": list(LABELS),
+    return {"format": fmt, "encoder": encoder.name, "labels": list(labels),
             "features": list(FEATURE_NAMES), "W": np.round(w, 5).tolist(), "b": np.round(b, 5).tolist()}
 
 

@@ -23,6 +23,7 @@ from .compressor import Compressor, ReflectionDraft, StructuredCompressor
 from .context import MemoryContext
 from .events import Failure, Preference, UserRequest, fmt_time, parse_event
 from .durable import DurableReader, Reading, retracts
+from .updates import UPDATE_TOPIC, UpdateReader
 from .meaning import CHANGED, REVOKES, REVOKES_UNCUED, SAME, VectorIndex, best_matches, has_change_word, has_replacement, relation, \
     revocation_subject
 from .records import Category, EventRecord, ReflectionKind, ReflectionRecord, SummaryRecord
@@ -96,6 +97,7 @@ class HierarchicalMemory:
         self._recent: deque[EventRecord] = deque(maxlen=max(recent_events, window))
         self._reader: Optional[DurableReader] = meaning if isinstance(meaning, DurableReader) else None
         self._use_meaning = bool(meaning)
+        self._updates: Optional[UpdateReader] = None
         self._vectors = VectorIndex(None)
         self._load()
 
@@ -249,16 +251,39 @@ class HierarchicalMemory:
                 self._close(trigger)
             return rec.id
 
-    def _read(self, event: Any) -> list[Reading]:
-        """Durable statements and revocations in what a person said (model work
-        happens here, outside the store transaction)."""
+    def _read(self, event: Any) -> list[tuple[Reading, bool]]:
+        """Durable statements, revocations and news in what a person said, each
+        with whether it reports a change (model work happens here, outside the
+        store transaction)."""
         if not isinstance(event, UserRequest) or self.reader is None:
             return []
         readings = [self._as_change(r) for r in self.reader.read_all(event.text)]
+        news = self._news(readings)
         # What was said but kept as no rule can still be revoked later (it lives on in
         # episode summaries): remember it with its vector.
-        self._said.extend((r.text, r.vector) for r in readings if not (r.durable or r.revocation))
-        return [r for r in readings if r.durable or r.revocation]
+        self._said.extend((r.text, r.vector) for r, n in zip(readings, news)
+                          if not (r.durable or r.revocation or n))
+        return [(r, n) for r, n in zip(readings, news) if r.durable or r.revocation or n]
+
+    def _news(self, readings: Sequence[Reading], *, revocations: bool = False, words: bool = True) -> list[bool]:
+        """Which sentences report that something changed ("we bought dishwasher-safe
+        knives", "Grandma moved into the care home"): the rule they are about may
+        no longer hold. None without the model or the shipped update weights."""
+        todo = [i for i, r in enumerate(readings) if (revocations or not r.revocation) and r.vector is not None]
+        if not todo or not self._vectors.enabled:
+            return [False] * len(readings)
+        if self._updates is None:
+            try:
+                self._updates = UpdateReader()
+            except (OSError, ValueError) as exc:  # weights missing or for another model: change words only
+                log.warning("memory: no update reader (%s); changes are found by change words", exc)
+                self._updates = False  # type: ignore[assignment]
+        out = [False] * len(readings)
+        probs = (self._updates.probability([readings[i].vector for i in todo], [readings[i].text for i in todo])
+                 if self._updates else [0.0] * len(todo))
+        for i, p in zip(todo, probs):
+            out[i] = p >= (self._updates.threshold if self._updates else 1.0) or (words and has_change_word(readings[i].text))
+        return out
 
     def _as_change(self, reading: Reading) -> Reading:
         """A sentence read as no rule that changes a rule in force to a new value
@@ -305,14 +330,61 @@ class HierarchicalMemory:
                 if bare is not None:
                     retired.append(bare)
         elif isinstance(event, UserRequest):
-            for reading in readings:
+            for reading, news in readings:
                 if reading.revocation:
                     self._revoke(reading, event, rec.id, new, retired)
-                else:
+                    continue
+                changed = (self._supersede_by_news(reading, event.speaker, event.timestamp, rec.id, retired)
+                           if news else None)
+                if reading.durable:
                     draft = ReflectionDraft(ReflectionKind.PREFERENCE, reading.text, reading.category,
                                             event.speaker, "said", {"label": reading.label})
+                    if changed is not None:
+                        draft.data["replaces"] = [changed]
                     self._upsert(draft, event.timestamp, rec.id, None, reading.vector, new, retired)
+                elif changed is not None:
+                    # News that is no rule itself but changes one ("the bank cancelled that Visa"):
+                    # it stands where the rule stood, so the planner knows why.
+                    draft = ReflectionDraft(ReflectionKind.PREFERENCE, reading.text, Category.DECISION_RULE,
+                                            event.speaker, "said", {"label": "update", "replaces": [changed]})
+                    r = self._new_reflection(draft, event.timestamp, rec.id, None, changed if changed > 0 else None)
+                    if r is not None:
+                        new.append(r)
+                else:
+                    self._said.append((reading.text, reading.vector))
         return new, retired
+
+    def _supersede_by_news(self, reading: Reading, speaker: str, ts: float, source_event: int,
+                           retired: list[int]) -> Optional[int]:
+        """Retire the rule in force (or the sentence said but kept as none) that a news
+        sentence is most about, by its whole or one of its clauses; returns its id
+        (negative for a said sentence), or None when nothing is close enough. Only the
+        speaker's own rules: set against another person's, it is a conflict to ask about."""
+        # Clauses of four words or more: a shorter one is mostly its subject ("Nan's number changed").
+        clauses = [c for c in _CLAUSE.split(reading.text) if len(_WORDS.findall(c.lower())) >= 4]
+        vectors = [reading.vector]
+        if len(clauses) > 1:
+            vectors.extend(self._vectors.encoder.encode(clauses))  # type: ignore[union-attr]
+        rules = [(rid, v) for rid, v in self._rules(retired) if self._reflection_records[rid].scope == speaker]
+        rules += [(-1 - i, v) for i, (_, v) in enumerate(self._said)]
+        best: dict[int, float] = {}
+        for vec in vectors:
+            for sim, rid in best_matches(vec, rules):
+                best[rid] = max(best.get(rid, -1.0), sim)
+        if not best:
+            return None
+        rid, sim = max(best.items(), key=lambda kv: kv[1])
+        if sim < UPDATE_TOPIC:
+            return None
+        if rid < 0:
+            self._retire_said(self._said[-1 - rid][0], ts, source_event)
+            return rid
+        old = self._reflection_records[rid]
+        if _is_constraint(old.category) and reading.label == "preference":
+            return None  # a craving ("I'd love something sweet now") lifts no health or safety rule
+        self.store.update_reflection(rid, active=False)
+        retired.append(rid)
+        return rid
 
     def _rules(self, exclude: Iterable[int] = ()) -> list[tuple[int, Any]]:
         """Active user rules (preference-kind reflections) with their vectors."""
@@ -376,13 +448,20 @@ class HierarchicalMemory:
             return
         subject = self._vectors.embed(revocation_subject(reading.text))
         # Candidates: the rules in force, and (negative ids) sentences said but kept as none.
-        rules = self._rules(retired) + [(-1 - i, v) for i, (_, v) in enumerate(self._said)]
+        # Without a word that retracts anything, a health or safety rule is lifted only by
+        # news ("the allergist retested Maya, berries are fine"), never by a wish ("Dad
+        # would love some chocolate now" leaves "Dad is diabetic" in force).
+        cued = retracts(reading.text)
+        lifts = cued or self._news([reading], revocations=True, words=False)[0]
+        rules = [(rid, v) for rid, v in self._rules(retired)
+                 if lifts or not _is_constraint(self._reflection_records[rid].category)]
+        rules += [(-1 - i, v) for i, (_, v) in enumerate(self._said)]
         whole = dict((rid, s) for s, rid in best_matches(reading.vector, rules))
         scored = sorted(((max(s, whole.get(rid, 0.0)), rid) for s, rid in best_matches(subject, rules)),
                         reverse=True)
         # Without a word that retracts anything the reading is less sure: the rule
         # it would retire must be closer ("reorder the usual biscuits" retires nothing).
-        bar = REVOKES if retracts(reading.text) else REVOKES_UNCUED
+        bar = REVOKES if cued else REVOKES_UNCUED
         if not scored or scored[0][0] < bar:
             log.info("memory: %r revokes nothing stored", reading.text)
             # Nothing to revoke: the sentence may state a rule of its own ("for deliveries,
@@ -635,6 +714,7 @@ def _is_constraint(category: Optional[Category]) -> bool:
     return category is not None and category.is_constraint
 
 
+_CLAUSE = re.compile(r"\s*(?:,|;|—|–| - |\bso\b|\bbut\b)\s*", re.I)
 _PIECE = re.compile(r"( — |; | / | \| |\"|: )")
 _WORDS = re.compile(r"[a-z0-9']+")
 _REVOKED = "(a rule since revoked or replaced)"

@@ -382,7 +382,8 @@ def load_cases(path: Optional[str]) -> dict[str, Any]:
 CASES_DIR = Path(__file__).resolve().parents[4] / "benchmarks" / "cases"
 # Named case sets: the default set (generated), and the everyday-language set
 # in two splits: ``natural-dev`` for tuning, ``natural-heldout`` never tuned on.
-SETS = {"default": None, "natural-dev": "memory_natural_dev.json", "natural-heldout": "memory_natural_heldout.json"}
+SETS = {"default": None, "natural-dev": "memory_natural_dev.json", "natural-dev-b": "memory_natural_dev_b.json",
+        "natural-heldout": "memory_natural_heldout.json"}
 
 
 def _set_data(name: str) -> dict[str, Any]:
