@@ -115,14 +115,24 @@ install_lerobot_cpu() {
       && "$vpy" -m pip install -q --no-deps lerobot==0.4.4 "torchvision==${OMNIACT_TORCHVISION_VERSION:-0.28.0}" \
       || { log "lerobot could not be installed: the omniact-lerobot tests will skip"; return 0; }
   fi
+  # lerobot's own console scripts (lerobot-record, lerobot-eval with robot/env type omniact, found through
+  # the lerobot_robot_omniact distribution) also need two of its runtime deps left out above: rerun-sdk
+  # (lerobot-record imports it at start) and imageio's FFmpeg plugin (lerobot-eval writes its videos with it).
+  if ! "$vpy" -c "import rerun, imageio_ffmpeg" >/dev/null 2>&1; then
+    log "installing rerun-sdk and imageio-ffmpeg (for lerobot-record / lerobot-eval)"
+    "$vpy" -m pip install -q "rerun-sdk>=0.24,<0.27" "imageio-ffmpeg>=0.5" \
+      || log "rerun-sdk / imageio-ffmpeg could not be installed: the lerobot-record / lerobot-eval tests will skip"
+  fi
   # That torchvision links CUDA: beside CPU torch `import torchvision` fails, and so does anything that
   # probes for it (transformers 5's PreTrainedModel, hence sentence-transformers). Where it fails, a .pth
   # line defines its two op schemas before the first torchvision import (omniact_lerobot/torchvision_ops.py).
+  # The same line keeps `import lerobot.policies` (every lerobot-* script) working beside transformers 5,
+  # whose GR00T model code it cannot import: where that fails too, the hook is written.
   local pth
   pth="$("$vpy" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")/zz-omniact-torchvision-ops.pth"
-  if [ ! -f "$pth" ] && ! "$vpy" -c "import torchvision" >/dev/null 2>&1; then
+  if [ ! -f "$pth" ] && ! "$vpy" -c "import torchvision, lerobot.policies" >/dev/null 2>&1; then
     echo 'import importlib.util as u; u.find_spec("omniact_lerobot") and __import__("omniact_lerobot.torchvision_ops").torchvision_ops.install()' > "$pth"
-    "$vpy" -c "import torchvision" >/dev/null 2>&1 || { rm -f "$pth"; log "torchvision does not import even with its ops defined"; }
+    "$vpy" -c "import torchvision, lerobot.policies" >/dev/null 2>&1 || { rm -f "$pth"; log "torchvision or lerobot.policies does not import even with the start-up hook"; }
   fi
 }
 install_lerobot_cpu
