@@ -31,6 +31,8 @@ def robot_classes() -> tuple[type, type]:
 
 
 def _define() -> tuple[type, type]:
+    import atexit
+    import weakref
     from dataclasses import dataclass, field
 
     from lerobot.robots.config import RobotConfig
@@ -52,6 +54,12 @@ def _define() -> tuple[type, type]:
         realtime_factor: Optional[float] = 1.0
         grip_force: float = 40.0
         close_below: float = 0.01
+        # Once closing, only a command over this opens again (0: any over close_below); a learned
+        # policy's command wavers around the close threshold while it holds (the strategy uses 0.03).
+        open_above: float = 0.0
+        # m: an open command re-targets the fingers only when it moved by more than this
+        # (0: every command; the strategy uses 0.004)
+        gripper_deadband: float = 0.0
         extra: dict[str, Any] = field(default_factory=dict)
 
     class OmniActRobot(Robot):
@@ -64,14 +72,20 @@ def _define() -> tuple[type, type]:
             self.config = config
             self._own = arm is None
             self._world: Any = None
+            self._closed = False
             if arm is None:
                 self._world, (arm, gripper, cameras) = self._sim_devices(config)
+                # lerobot's scripts disconnect but never close a robot: release the world (its render
+                # thread and GL context) before the interpreter tears down, or the exit can segfault.
+                ref = weakref.ref(self)
+                atexit.register(lambda: (r := ref()) is not None and r.close())
             if gripper is None:
                 raise ValueError("OmniActRobot needs a gripper with the arm")
             self.arm, self.gripper, self.cameras = arm, gripper, dict(cameras or {})
             self.layout = Layout(tuple(arm.joint_names),
                                  {n: (c.config.height, c.config.width) for n, c in self.cameras.items()})
             self._closing = False
+            self._gripper_cmd: Optional[float] = None  # the last open target sent to the fingers
 
         @staticmethod
         def _sim_devices(config: OmniActRobotConfig) -> tuple[Any, tuple[Any, Any, dict[str, Any]]]:
@@ -124,22 +138,32 @@ def _define() -> tuple[type, type]:
             return observe(self.layout, self.arm, self.gripper, self.cameras)
 
         def send_action(self, action: dict[str, Any]) -> dict[str, Any]:
-            """Joint targets (rad) and a gripper width (m; under ``close_below`` closes with the grip
-            force). Returns what was sent, after the HAL's clipping."""
+            """Joint targets (rad, kept inside the joint range; the workspace is still checked) and a
+            gripper width (m; under ``close_below`` closes with the grip force). Returns what was
+            sent, after the HAL's clipping."""
             self._need_connection()
             joints, width = self.layout.split_action(action)
+            joints = tuple(min(max(q, lo), hi) for q, (lo, hi) in zip(joints, self.arm.joint_limits))
             speed = self.arm.config.limits.max_joint_speed
             sent = self.arm.move_joints(joints, speed=speed, wait=False)
-            if width < self.config.close_below:
+            if self._closing and width <= self.config.open_above:
+                width = 0.0  # keep squeezing: a wavering command is not a release
+            elif width < self.config.close_below:
                 if not self._closing:
                     self.gripper.close(force=self.config.grip_force, wait=False)
                     self._closing = True
                 width = 0.0
-            else:
-                width = min(width, self.gripper.config.max_width)
-                self.gripper.move_to(width, wait=False)
+            elif (self._closing or self._gripper_cmd is None or self.config.gripper_deadband <= 0
+                  or abs(width - self._gripper_cmd) > self.config.gripper_deadband):
+                self._gripper_cmd = width  # as commanded: the dead band compares commands
+                self.gripper.move_to(self._open_width(width), wait=False)
                 self._closing = False
-            return self.layout.state_dict(sent.joints, width)
+            # within the dead band the fingers keep their last target
+            sent_width = 0.0 if self._closing else self._open_width(self._gripper_cmd or 0.0)
+            return self.layout.state_dict(sent.joints, sent_width)
+
+        def _open_width(self, width: float) -> float:
+            return min(max(width, 0.0), self.gripper.config.max_width)
 
         def disconnect(self) -> None:
             from lerobot.utils.errors import DeviceNotConnectedError
@@ -152,8 +176,9 @@ def _define() -> tuple[type, type]:
                     d.cleanup()  # unconfigured, not finalized: connect() works again
 
         def close(self) -> None:
-            """Release the simulated world this robot built (no-op for devices it was given)."""
-            if self._own:
+            """Release the simulated world this robot built (no-op for devices it was given; idempotent)."""
+            if self._own and not self._closed:
+                self._closed = True
                 for d in self._devices:
                     d.shutdown()
                 self._world.close()
