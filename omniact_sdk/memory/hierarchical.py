@@ -281,8 +281,15 @@ class HierarchicalMemory:
         out = [False] * len(readings)
         probs = (self._updates.probability([readings[i].vector for i in todo], [readings[i].text for i in todo])
                  if self._updates else [0.0] * len(todo))
+        bar = self._updates.threshold if self._updates else 1.0
         for i, p in zip(todo, probs):
-            out[i] = p >= (self._updates.threshold if self._updates else 1.0) or (words and has_change_word(readings[i].text))
+            out[i] = p >= bar or (words and has_change_word(readings[i].text))
+        # The news may sit in one clause ("the model ship has set hard, you can dust around it").
+        rest = [(i, c) for i in todo if not out[i] and self._updates for c in _clauses(readings[i].text)]
+        if rest:
+            vecs = self._vectors.encoder.encode([c for _, c in rest])  # type: ignore[union-attr]
+            for (i, _), p in zip(rest, self._updates.probability(vecs, [c for _, c in rest])):
+                out[i] = out[i] or p >= bar
         return out
 
     def _as_change(self, reading: Reading) -> Reading:
@@ -360,10 +367,9 @@ class HierarchicalMemory:
         sentence is most about, by its whole or one of its clauses; returns its id
         (negative for a said sentence), or None when nothing is close enough. Only the
         speaker's own rules: set against another person's, it is a conflict to ask about."""
-        # Clauses of four words or more: a shorter one is mostly its subject ("Nan's number changed").
-        clauses = [c for c in _CLAUSE.split(reading.text) if len(_WORDS.findall(c.lower())) >= 4]
         vectors = [reading.vector]
-        if len(clauses) > 1:
+        clauses = _clauses(reading.text)
+        if clauses:
             vectors.extend(self._vectors.encoder.encode(clauses))  # type: ignore[union-attr]
         rules = [(rid, v) for rid, v in self._rules(retired) if self._reflection_records[rid].scope == speaker]
         rules += [(-1 - i, v) for i, (_, v) in enumerate(self._said)]
@@ -712,6 +718,13 @@ class HierarchicalMemory:
 
 def _is_constraint(category: Optional[Category]) -> bool:
     return category is not None and category.is_constraint
+
+
+def _clauses(text: str) -> list[str]:
+    """The clauses of a sentence that has more than one, each of four words or more
+    (a shorter one is mostly its subject: "Nan's number changed")."""
+    parts = _CLAUSE.split(text)
+    return [c for c in parts if len(_WORDS.findall(c.lower())) >= 4] if len(parts) > 1 else []
 
 
 _CLAUSE = re.compile(r"\s*(?:,|;|—|–| - |\bso\b|\bbut\b)\s*", re.I)
