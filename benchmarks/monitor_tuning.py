@@ -35,33 +35,54 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 CAMS = ("front", "side", "wrist")
 W, H = 320, 240
 KINDS = {"nominal": None, "slip": "slip_after_lift", "remove": "remove_object"}
 
 
-def record(trial: Any, out: Path) -> dict[str, Any]:
+def tuning_trial(rng: random.Random, tid: str, failure: Optional[str]) -> Any:
+    """A trial for the depth watch's tuning: seeds from the training and tuning range only
+    (``SEED_RANGES["train"]``), every class incl. the white bowls and the black remote, and
+    conditions inside what training saw (lighting 0.5-1.5, noise <= 14, slips and removals
+    0-0.9 s into their phase), so the wide evaluation set stays wider than tuning."""
+    from omniact_bench.benchmarks.monitor_cases import REMOTE_LAYOUT, SEED_RANGES, TARGETS, WIDE_ITEMS, Trial
+
+    item, source = rng.choice(WIDE_ITEMS)
+    target = rng.choice([t for t in TARGETS if t != source])
+    pert = None
+    if failure == "remove_object":
+        pert = {"kind": failure, "phase": rng.choice(["lift", "carry", "carry"]), "delay": round(rng.uniform(0, 0.9), 2)}
+    elif failure == "slip_after_lift":
+        pert = {"kind": failure, "phase": "carry", "delay": round(rng.uniform(0, 0.9), 2)}
+    lo, hi = SEED_RANGES["train"]
+    return Trial(id=tid, seed=rng.randrange(lo, hi), item=item, source=source, target=target, perturbation=pert,
+                 lighting=round(rng.uniform(0.5, 1.5), 2), camera_noise=rng.choice([0.0, 4.0, 8.0, 14.0]),
+                 preempt=True, objects=REMOTE_LAYOUT if item == "remote" else None)
+
+
+def record(trial: Any, out: Path, depth_only: bool = False) -> dict[str, Any]:
     import numpy as np
 
     from omniact_bench.benchmarks import sim_trials as sim
     from omniact_sdk.skills import SkillContext
     from omniact_sim_mujoco.expert import resolve_item
-    from omniact_sim_mujoco.perturb import Perturbation
     from omniact_sdk.physical import PickAndPlaceParams
     from omniact_sim_mujoco.tabletop import container_of
     from omniact_sim_mujoco.world import SimWorld
 
-    world = SimWorld.tabletop(trial.seed)
+    world = SimWorld.tabletop(trial.seed, layout=trial.layout())
     devices = sim.sim_rig(world, CAMS, W, H)
     try:
-        cal = sim.scene_calibration(world, ["front", "side"], ["wrist"], W, H)
+        cal = sim.scene_calibration(world, ["front", "side"], ["wrist"], W, H, depth=["front", "side"],
+                                    wrist_depth=["wrist"])
         obj = resolve_item(world, trial.item, trial.source) or trial.item
         sim.condition_world(world, trial.lighting, trial.camera_noise)
-        if trial.perturbation:
-            world.perturbations.schedule(Perturbation(**trial.perturbation))
+        for pert in sim.trial_perturbations(world, trial):
+            world.perturbations.schedule(pert)
         frames: list[Any] = []
+        depths: list[Any] = []
         meta: list[dict[str, Any]] = []
         phase = {"name": "start"}
         world.phase_listeners.append(lambda name, t: phase.__setitem__("name", name))
@@ -69,7 +90,10 @@ def record(trial: Any, out: Path) -> dict[str, Any]:
         tick = world.tick
 
         def grab() -> None:
-            frames.append(np.stack([world.render(c, W, H) for c in CAMS]))
+            # Depth at half resolution, float16 (0.5 mm at 1 m): what the watch reads with step 2.
+            depths.append(np.stack([world.render_depth(c, W, H)[::2, ::2].astype(np.float16) for c in CAMS]))
+            if not depth_only:
+                frames.append(np.stack([world.render(c, W, H) for c in CAMS]))
             meta.append({"t": round(world.time, 4), "phase": phase["name"], "loc": container_of(world, obj),
                          "held": world.gripper.held_object() == obj})
 
@@ -90,7 +114,9 @@ def record(trial: Any, out: Path) -> dict[str, Any]:
         onset = next((e.sim_time for e in world.oracle().perturbations if e.kind in kinds), None)
         info = {"trial": trial.model_dump(), "calibration": cal.model_dump(), "onset": onset,
                 "code": res.code.value, "final": container_of(world, obj), "meta": meta}
-        np.save(str(out) + ".npy", np.stack(frames))
+        if frames:
+            np.save(str(out) + ".npy", np.stack(frames))
+        np.save(str(out) + ".depth.npy", np.stack(depths))
         (Path(str(out) + ".json")).write_text(json.dumps(info), encoding="utf-8")
         return info
     finally:
@@ -116,13 +142,18 @@ def replay(base: str, options: dict[str, Any], period: float = 0.1) -> list[tupl
     from omniact_sdk.monitors.fast import FastMonitor
 
     info = json.loads(Path(base + ".json").read_text(encoding="utf-8"))
-    frames = np.load(base + ".npy", mmap_mode="r")
+    colour = Path(base + ".npy")
+    frames = np.load(str(colour), mmap_mode="r") if colour.exists() else None
+    depth = np.load(base + ".depth.npy", mmap_mode="r") if Path(base + ".depth.npy").exists() else None
     times = np.array([m["t"] for m in info["meta"]])
     tr = info["trial"]
     task = WatchTask("pick_and_place", {"item_name": tr["item"], "source": tr["source"], "target": tr["target"]})
 
     def frameset(i: int) -> dict[str, Any]:
-        return frame_set({c: np.asarray(frames[i][k]) for k, c in enumerate(CAMS)}, float(times[i]))
+        images = {} if frames is None else {c: np.asarray(frames[i][k]) for k, c in enumerate(CAMS)}
+        if depth is not None:
+            images.update({f"{c}_depth": np.asarray(depth[i][k], dtype=np.float32) for k, c in enumerate(CAMS)})
+        return frame_set(images, float(times[i]))
 
     out = []
     for phase in (0.0, 0.02, 0.04, 0.06, 0.08):
@@ -151,6 +182,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", default="tune-monitor-rules:B", help="seeds the tuning trials (not a benchmark seed)")
     p.add_argument("--limit", type=int, default=0, help="replay only the first N recordings")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a FastMonitorSettings option")
+    p.add_argument("--verbose", action="store_true", help="replay: each recording's detections")
+    p.add_argument("--depth", action="store_true",
+                   help="record: depth only (front, side, wrist; the depth watch's input), on tuning_trial() "
+                        "trials (training-range seeds, every class); replay: from the depth recordings")
     args = p.parse_args(argv)
     os.environ.setdefault("MUJOCO_GL", "egl")
     folder = Path(args.dir)
@@ -162,18 +197,19 @@ def main(argv: list[str] | None = None) -> int:
         plan = [("nominal", args.nominal), ("slip", args.slip), ("remove", args.remove)]
         specs = [kind for kind, n in plan for _ in range(n)]
         for i, kind in enumerate(specs):
-            trial = _trial(rng, f"tune-{i:03d}-{kind}", KINDS[kind], True, True)
+            trial = (tuning_trial(rng, f"tune-{i:03d}-{kind}", KINDS[kind]) if args.depth
+                     else _trial(rng, f"tune-{i:03d}-{kind}", KINDS[kind], True, True))
             out = folder / trial.id
             if Path(str(out) + ".json").exists():
                 continue
-            info = record(trial, out)
+            info = record(trial, out, depth_only=args.depth)
             print(f"{trial.id} {trial.item} {trial.source}->{trial.target} {info['code']} ends in {info['final']}",
                   flush=True)
         return 0
     options: dict[str, Any] = {}
     for item in args.set:
         name, _, value = item.partition("=")
-        options[name] = float(value) if "." in value else int(value)
+        options[name] = value if name == "watch" else float(value) if "." in value else int(value)
     latency: dict[str, list[float]] = {"slip_after_lift": [], "remove_object": []}
     alarms, missed = [], []
     paths = sorted(glob.glob(str(folder / "*.json")))
@@ -185,7 +221,12 @@ def main(argv: list[str] | None = None) -> int:
         info = json.loads(Path(path).read_text(encoding="utf-8"))
         onset, name = info["onset"], Path(base).name
         kind = (info["trial"]["perturbation"] or {}).get("kind")
-        for ms, found in replay(base, options):
+        found_all = replay(base, options)
+        if args.verbose:
+            print(f"{name:<20} {info['trial']['item']:>8} onset {onset} failed {failed(info) if onset else '-'}: "
+                  + ", ".join("-" if f is None else f"{(f[0] - (onset or 0)) * 1000:.0f} ms {f[1]}"
+                              for _, f in found_all))
+        for ms, found in found_all:
             if onset is None or (found is not None and found[0] < onset):
                 if found is not None:
                     alarms.append(f"{name} at {found[0]:.2f} s ({found[1]})")

@@ -6,7 +6,10 @@ What it decides from, per call: the object's appearance learned from the
 object-like pixels in the source and target regions and, in a wrist camera,
 in the gripper region; and the grey-level difference between frames.
 
-While a pick-and-place runs (:class:`FastWatch`):
+While a pick-and-place runs, with a wrist depth camera and a calibrated fixed
+depth camera in the frames: :class:`~.depth_watch.DepthWatch`, object-agnostic
+(white, black, any colour; see that module). Without depth, the hue watch
+(:class:`FastWatch`), as follows:
 
 - ``object_missing``: the object is not visible at the source when the call starts;
 - ``object_lost``: the wrist camera saw the object in the gripper and it is
@@ -27,8 +30,9 @@ source spot and new object-like pixels appeared in the target region.
 
 from __future__ import annotations
 
+from .depth_watch import DepthWatch
 from .monitor import FastMonitor, FastMonitorSettings
 from .verification import BLIND
 from .watch import FastWatch
 
-__all__ = ["BLIND", "FastMonitor", "FastMonitorSettings", "FastWatch"]
+__all__ = ["BLIND", "DepthWatch", "FastMonitor", "FastMonitorSettings", "FastWatch"]

@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 import time
-from typing import Any, Mapping, Sequence, Union
+from typing import Any, Literal, Mapping, Sequence, Union
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -39,6 +39,31 @@ class FastMonitorSettings(BaseModel):
     rate_window_s: float = Field(default=0.25, gt=0, description="longest frame-time interval between samples for "
                                                                  "the slip and stillness cues (a simulator running "
                                                                  "faster than real time samples sparser)")
+    # The depth watch (used when a wrist depth frame and a calibrated fixed depth frame are there).
+    watch: Literal["auto", "hue"] = Field(default="auto", description="pick-and-place watch: depth when the frames "
+                                                                      "allow it, else hue (auto); or hue always")
+    depth_width: int = Field(default=160, ge=16, description="depth frames are read at about this width")
+    grip_near_m: float = Field(default=0.15, gt=0, description="wrist depth nearer than this in the gripper region "
+                                                               "may be the held object")
+    grip_gap_m: float = Field(default=0.03, ge=0, description="... and nearer than the scene beyond by this much")
+    grip_held_frac: float = Field(default=0.3, gt=0, lt=1, description="share of the gripper region the object "
+                                                                       "must fill to count as held")
+    lift_m: float = Field(default=0.1, gt=0, description="scene this far beyond the held object: lifted")
+    slip_m: float = Field(default=0.005, gt=0, description="the held object's pixels moved this much farther from "
+                                                           "the wrist camera (median) since the previous sample: "
+                                                           "slipping or removed")
+    still_m: float = Field(default=0.003, gt=0, description="a tenth of the object's pixels this much nearer (or a "
+                                                            "quarter of the others' move) is a tilt in the grip, "
+                                                            "not a slip")
+    depth_change_m: float = Field(default=0.012, gt=0, description="a fixed depth camera's new surface: nearer by "
+                                                                   "this (plus 1% of the range)")
+    arrive_cm2: float = Field(default=6.0, gt=0, description="new surface inside the target's volume that means "
+                                                             "the object is in it (put down)")
+    displaced_cm2: float = Field(default=5.0, gt=0, description="surface gone from the source (and new in it) "
+                                                                "that can mean displaced")
+    displaced_m: float = Field(default=0.03, gt=0, description="how far the new surface must lie from the gone one")
+    displaced_layer_m: float = Field(default=0.05, gt=0, description="the source's lowest layer, where a pushed "
+                                                                     "object is looked for")
 
 
 class FastMonitor(Monitor):
@@ -97,6 +122,17 @@ class FastMonitor(Monitor):
 
     # -- watching --------------------------------------------------------------
     def begin(self, task: WatchTask, before: FrameSet) -> WatchSession:
+        from .depth_watch import DepthWatch, depth_ready
+
+        mode = self.settings.watch
+        if task.is_manipulation and mode != "hue" and depth_ready(self, before):
+            # Object-agnostic; the colour model, where the object has one, only says if it is missing.
+            missing = ""
+            seen = any(c in before for c in self.calibration.fixed_cameras())
+            if seen and not self.colour_blind(task) and self.calibration.appearance(task.item) is not None:
+                views, why = self._views(task, before)
+                missing = "" if views else why
+            return DepthWatch(self, task, before, missing=missing)
         if not task.is_manipulation or self.colour_blind(task):
             return StallWatch(self, before)
         from ..appearance import nominal_hsv

@@ -96,7 +96,7 @@ def gripper_state(mon: "FastMonitor", views: list[View], frames: FrameSet) -> st
     if not views:
         return "unknown"
     for cam in mon.calibration.wrist_cameras():
-        f = frames.get(cam)
+        f = colour_frames(frames).get(cam)  # a wrist depth stream has no colours to count
         if f is None:
             continue
         prep = prepare(f.image)

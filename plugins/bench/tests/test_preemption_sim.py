@@ -124,3 +124,22 @@ def test_nominal_pick_is_not_preempted_and_verified(sim: dict[str, Any]) -> None
     assert out.result.data["verification"]["achieved"] is True
     assert out.state_update == "The pillbox moved from the tray into the basket."
     assert set(out.verdict) >= {"observed_changes", "objects_moved_or_removed", "state_update", "confidence"}
+
+
+@pytest.mark.parametrize("perturbation", [None, {"kind": "slip_after_lift", "phase": "carry", "delay": 0.1}])
+def test_white_bowl_is_watched_by_depth(perturbation: Any) -> None:
+    """The hue watch only sees a white bowl stall; with the cameras' depth streams
+    the depth watch halts its slip and leaves its nominal pick alone."""
+    pytest.importorskip("omniact_sim_mujoco")
+    from omniact_bench.benchmarks.monitor_cases import Trial
+    from omniact_bench.benchmarks.sim_trials import run_live_trial
+    from omniact_sdk.monitors.fast import FastMonitor
+
+    trial = Trial(id="bowl", seed=40003, item="bowl", source="table", target="basket", perturbation=perturbation)
+    res = run_live_trial(trial, ["front", "side", "wrist"], 320, 240, 10.0, lambda cal: FastMonitor(cal),
+                         depth=("front", "side", "wrist"))
+    if perturbation is None:
+        assert res["code"] == "OK" and not res["preempted"], res
+    else:
+        assert res["preempted"] and res["anomaly"] == "object_lost", res
+        assert res["halted_sim"] > res["onset_sim"]

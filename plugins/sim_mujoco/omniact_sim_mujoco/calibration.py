@@ -89,11 +89,13 @@ def place_volumes(world: "SimWorld") -> dict[str, Any]:
 
 def scene_calibration(world: "SimWorld", fixed: Sequence[str] = ("front", "side"), wrist: Sequence[str] = ("wrist",),
                       width: int = 320, height: int = 240, names: Optional[dict[str, str]] = None,
-                      depth: Sequence[str] = ()) -> "SceneCalibration":
+                      depth: Sequence[str] = (), wrist_depth: Sequence[str] = ()) -> "SceneCalibration":
     """The calibration of a tabletop world's cameras. ``fixed`` and ``wrist`` are
     scene camera names; ``names`` maps them to device names (default: the same).
-    ``depth`` lists scene cameras whose depth stream is a device of its own,
-    named ``<camera>_depth`` (or as ``names`` says)."""
+    ``depth`` lists fixed scene cameras whose depth stream is a device of its own,
+    named ``<camera>_depth`` (or as ``names`` says); ``wrist_depth`` the same for
+    wrist cameras (role ``wrist`` with the gripper region: a moving camera has no
+    fixed pose, and the watch only needs where the fingers hold an object)."""
     from omniact_sdk.monitors.calibration import CameraCalibration, ObjectAppearance, SceneCalibration
 
     from .scene import KIND_ALIASES, OBJECT_KINDS
@@ -113,6 +115,9 @@ def scene_calibration(world: "SimWorld", fixed: Sequence[str] = ("front", "side"
     for cam in depth:
         key = f"{cam}_depth"
         cams[names.get(key, key)] = CameraCalibration(role="depth", geometry=camera_geometry(world, cam, width, height))
+    for cam in wrist_depth:
+        key = f"{cam}_depth"
+        cams[names.get(key, key)] = CameraCalibration(role="wrist", regions={"gripper": WRIST_GRIPPER_REGION})
     objects: dict[str, ObjectAppearance] = {}
     for kind, spec in OBJECT_KINDS.items():
         aliases = {o.name for o in world.scene.objects if o.kind == kind and o.name != kind}

@@ -82,7 +82,8 @@ class _Names:
             colour = [c for c in cams if not c.endswith("_depth")]
             cal = scene_calibration(world, [c for c in colour if c != "wrist"], [c for c in colour if c == "wrist"],
                                     width=sample.config.width, height=sample.config.height, names=cams,
-                                    depth=[c[:-6] for c in cams if c.endswith("_depth") and c != "wrist_depth"])
+                                    depth=[c[:-6] for c in cams if c.endswith("_depth") and c != "wrist_depth"],
+                                    wrist_depth=["wrist"] if "wrist_depth" in cams else [])
             dumped = cal.model_dump(mode="json")
             merged["cameras"].update(dumped["cameras"])
             merged["objects"].update(dumped["objects"])

@@ -141,7 +141,7 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
     rows: list[dict[str, Any]] = []
     t_all = time.perf_counter()
     print(f"monitor benchmark: {ts.name}, {len(trials)} trials, monitors: {', '.join(monitors)}", flush=True)
-    for i, trial in enumerate(trials):
+    for i, trial in enumerate([] if args.live_only else trials):
         rec = sim.run_offline_trial(trial, ts.cameras, ts.width, ts.height, depth=depth)
         task = WatchTask("pick_and_place", {"item_name": trial.item, "source": trial.source, "target": trial.target})
         row: dict[str, Any] = {"id": trial.id, "seed": trial.seed, "item": trial.item, "source": trial.source,
@@ -174,8 +174,12 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
     if not args.no_live:
         from omniact_sdk.monitors.fast import FastMonitor
 
+        # The live watch reads depth as the cameras give it: the fixed cameras' and the wrist's (the depth
+        # watch); with --no-depth the hue watch runs, as on a rig without depth.
+        live_depth = () if args.no_depth else tuple(ts.cameras)
         for trial in [t for t in trials if t.preempt]:
-            res = sim.run_live_trial(trial, ts.cameras, ts.width, ts.height, args.rate, lambda cal: FastMonitor(cal))
+            res = sim.run_live_trial(trial, ts.cameras, ts.width, ts.height, args.rate, lambda cal: FastMonitor(cal),
+                                     depth=live_depth)
             res.update(id=trial.id, item=trial.item, perturbation=(trial.perturbation or {}).get("kind", ""))
             live.append(res)
             print(f"  live {trial.id:>16} {trial.item:>8} {res['perturbation'] or 'nominal':<16} {res['code']:<10} "
@@ -215,21 +219,25 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
                        and r["preemption_ms"] is not None]]},
         "by_perturbation": _by(rows, list(monitors), "perturbation"),
         "by_item": _by(rows, list(monitors), "item"),
+        "live_watch": "hue (no depth)" if args.no_depth else "depth (wrist and fixed depth cameras)",
         "live": live, "wall_s": round(time.perf_counter() - t_all, 1), "machine": f"{os.cpu_count()} cores",
         "errors": [{"id": r["id"], **{k: v for k, v in r.items() if k.endswith("_error")}}
                    for r in rows if any(k.endswith("_error") for k in r)],
     }
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.live_only:
+        result, details = _merge_live(out, fname, result, details)
     (out / fname).write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     stem = fname[:-5]
     (out / f"{stem}_details.json").write_text(json.dumps(details, indent=2) + "\n", encoding="utf-8")
-    with open(out / f"{stem}_trials.csv", "w", newline="", encoding="utf-8") as fh:
-        keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in rows[0], k)) if rows else []
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (round(v, 3) if isinstance(v, float) else v) for k, v in r.items()})
+    if not args.live_only:  # a live-only run leaves the trials file of the verification run as it is
+        with open(out / f"{stem}_trials.csv", "w", newline="", encoding="utf-8") as fh:
+            keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in rows[0], k)) if rows else []
+            w = csv.DictWriter(fh, fieldnames=keys)
+            w.writeheader()
+            for r in rows:
+                w.writerow({k: (round(v, 3) if isinstance(v, float) else v) for k, v in r.items()})
     print(f"\n{ts.name}: {'monitor':<10}{'TP':>4}{'FN':>4}{'FP':>4}{'TN':>4}{'F1':>8}{'median ms':>11}{'p95 ms':>9}")
     for name, sc in result["monitors"].items():
         print(f"{'':<{len(ts.name) + 2}}{name:<10}{sc['tp']:>4}{sc['fn']:>4}{sc['fp']:>4}{sc['tn']:>4}{sc['f1']:>8.3f}"
@@ -243,6 +251,29 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
             "false_preemptions": details["false_preemptions"]}
 
 
+LIVE_RESULT = ("preemption_ms_median", "preemption_ms_p95")
+LIVE_DETAILS = ("monitor_rate_hz", "live_runs", "preempted", "not_preempted", "false_preemptions",
+                "watch_check_ms_median", "preemption_ms_max", "preemption_by_perturbation", "live_watch", "live")
+
+
+def _merge_live(out: Path, fname: str, result: dict[str, Any], details: dict[str, Any]
+                ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``--live-only``: the live runs' keys of this run over the set's earlier results (the
+    verification numbers stay those of the run that wrote them; ``live_rerun`` says so)."""
+    stem = fname[:-5]
+    try:
+        old = json.loads((out / fname).read_text(encoding="utf-8"))
+        old_details = json.loads((out / f"{stem}_details.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        raise SystemExit(f"--live-only updates earlier results: {out / fname} and its details are needed") from None
+    old.update({k: result[k] for k in LIVE_RESULT})
+    old_details.update({k: details[k] for k in LIVE_DETAILS if k in details})
+    old_details["live_rerun"] = {"wall_s": details["wall_s"], "machine": details["machine"],
+                                 "note": "live runs rerun alone (--live-only); monitors, per-kind and per-item "
+                                         "scores and the trials file are from the earlier full run"}
+    return old, old_details
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="omniact bench monitor", description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="8 trials, 3 of them live (CI smoke, under a minute or two)")
@@ -253,6 +284,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--out", default="benchmarks/results", help="results folder")
     p.add_argument("--rate", type=float, default=10.0, help="monitor rate of the live runs (Hz)")
     p.add_argument("--no-live", action="store_true", help="skip the live preemption runs")
+    p.add_argument("--live-only", action="store_true",
+                   help="only the live preemption runs; their numbers replace the live keys of the set's "
+                        "existing results under --out (the verification numbers stay)")
     p.add_argument("--no-depth", action="store_true", help="render no depth (the depth tier then abstains)")
     p.add_argument("--no-learned", action="store_true", help="leave the learned tier out")
     p.add_argument("--checkpoint", default="", help="learned-model checkpoint (default: the shipped one)")

@@ -24,14 +24,20 @@ __all__ = ["WRIST_GRIPPER_REGION", "condition_world", "frame_set", "open_loop_pi
            "run_live_trial", "run_offline_trial", "scene_calibration", "sim_rig"]
 
 def sim_rig(world: "SimWorld", cameras: Sequence[str] = ("front", "side", "wrist"), width: int = 320,
-            height: int = 240) -> dict[str, Any]:
-    """Active HAL devices on ``world``: ``arm``, ``gripper`` and one camera per name."""
+            height: int = 240, depth: Sequence[str] = ()) -> dict[str, Any]:
+    """Active HAL devices on ``world``: ``arm``, ``gripper``, one camera per name and,
+    for each of ``depth``, its depth stream as a device ``<camera>_depth``. The
+    frame pump reads cameras in this order, so the wrist's depth (what the watch
+    decides from) comes last: the freshest frame when the check starts."""
     from omniact_sim_mujoco.drivers import SimArm, SimCamera, SimCameraConfig, SimGripper
 
     devices: dict[str, Any] = {"arm": SimArm(world=world, name="arm"), "gripper": SimGripper(world=world, name="gripper")}
     for cam in cameras:
         cfg = SimCameraConfig(camera=cam, width=width, height=height)
         devices[cam] = SimCamera(cfg, world=world, name=cam)
+    for cam in sorted(depth, key=lambda c: c == "wrist"):
+        cfg = SimCameraConfig(camera=cam, width=width, height=height, stream="depth")
+        devices[f"{cam}_depth"] = SimCamera(cfg, world=world, name=f"{cam}_depth")
     for d in devices.values():
         d.configure()
         d.activate()
@@ -138,26 +144,29 @@ def open_loop_pick_and_place() -> Any:
 
 
 def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, rate_hz: float,
-                   monitor_factory: Any, camera_devices: Any = None) -> dict[str, Any]:
+                   monitor_factory: Any, camera_devices: Any = None, depth: Sequence[str] = ()) -> dict[str, Any]:
     """One trial run live through the executor in real time (sim time follows
     wall time, so the monitor's wall-clock rate means what it says), with the
     open-loop skill. Returns the outcome and the preemption latency: the
     perturbation's onset (sim time) to the devices halted (sim time).
     ``camera_devices(world)``, if given, returns the active camera devices to
     watch through instead of the sim's own (e.g. drivers reading a stream of
-    the world); they are shut down with the rest."""
+    the world); they are shut down with the rest. ``depth`` lists cameras whose
+    depth streams are devices too (``<camera>_depth``; the wrist's gives the
+    watch its object-agnostic cues)."""
     from omniact_sim_mujoco.world import SimWorld
 
     from omniact_sdk.engine import Executor, ExecutorSettings
     from omniact_sdk.skills import SkillRegistry
 
     world = SimWorld.tabletop(trial.seed, layout=trial.layout(), realtime_factor=1.0)
-    devices = sim_rig(world, cameras if camera_devices is None else (), width, height)
+    devices = sim_rig(world, cameras if camera_devices is None else (), width, height, depth=depth)
     try:
         if camera_devices is not None:
             devices.update(camera_devices(world))
         cal = scene_calibration(world, [c for c in cameras if c != "wrist"], [c for c in cameras if c == "wrist"],
-                                width, height)
+                                width, height, depth=[c for c in depth if c != "wrist"],
+                                wrist_depth=[c for c in depth if c == "wrist"])
         condition_world(world, trial.lighting, trial.camera_noise)
         for pert in trial_perturbations(world, trial):
             world.perturbations.schedule(pert)
@@ -173,8 +182,16 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
         onset = next((e.sim_time for e in world.oracle().perturbations if e.kind in kinds), None)
         halted = pre.get("halted_clock")
         latency = (halted - onset) * 1000 if (halted is not None and onset is not None and halted >= onset) else None
+        # Where the time goes: onset -> the newest frame of the set that showed it (sampling, physics) ->
+        # the check's verdict -> every device told to stop (wall clock, from that frame's capture).
+        seen = (pre.get("anomaly") or {}).get("sim_time")
+        frame_wall, detected_wall, halted_wall = pre.get("frame_wall"), pre.get("detected_wall"), pre.get("halted_wall")
         return {"code": out.result.code.value, "preempted": out.result.code.value == "PREEMPTED",
                 "anomaly": (pre.get("anomaly") or {}).get("kind"), "onset_sim": onset, "halted_sim": halted,
+                "frame_sim": seen, "onset_to_frame_ms": (seen - onset) * 1000 if seen is not None and onset is not None
+                else None,
+                "frame_to_verdict_ms": (detected_wall - frame_wall) * 1000 if frame_wall and detected_wall else None,
+                "verdict_to_halt_ms": (halted_wall - detected_wall) * 1000 if detected_wall and halted_wall else None,
                 "preemption_ms": latency, "checks": (out.result.data.get("monitor") or {}).get("checks"),
                 "check_ms_median": (out.result.data.get("monitor") or {}).get("check_ms_median")}
     finally:
