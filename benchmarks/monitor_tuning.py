@@ -15,9 +15,18 @@ anomaly, plus the check's own time; the halt itself adds a few ms live).
     python benchmarks/monitor_tuning.py replay                       # defaults
     python benchmarks/monitor_tuning.py replay --set slip_drop=0.2 --set still_px=3
 
-The two ``record`` lines are the sets the current defaults were chosen on
+The two ``record`` lines are the sets the hue watch's defaults were chosen on
 (B first; C, recorded later, checked them); recordings are skipped when their
 files exist, so give each set its own ``--dir``.
+
+The depth watch (:mod:`omniact_sdk.monitors.fast.depth_watch`) was tuned on
+depth-only recordings (front, side and wrist depth at half resolution, about
+45 MB each) of :func:`tuning_trial` trials: seeds from the training and
+tuning range only, every class incl. the white bowls and the black remote:
+
+    python benchmarks/monitor_tuning.py record --depth --dir /tmp/t25/A --seed tune-depth-watch:A --nominal 24 --slip 24 --remove 12
+    python benchmarks/monitor_tuning.py record --depth --dir /tmp/t25/B --seed tune-depth-watch:B --nominal 0 --slip 16 --remove 8
+    python benchmarks/monitor_tuning.py replay --dir /tmp/t25/A --verbose
 
 Recordings are large (about 400 MB each, raw frames) and go to ``--dir``
 (default: a folder under the system temp dir); they are not kept in the repo.

@@ -154,3 +154,30 @@ def test_check_is_quick_on_full_size_frames() -> None:
     for i in range(20):
         watch.check(_frames(0.2 + 0.1 * i, fixed, wrist))
     assert (time.perf_counter() - t0) / 20 < 0.05  # a few ms each (timed in the benchmark); a loose bound here
+
+
+@pytest.mark.sim
+def test_sim_plugin_calibrates_a_wrist_depth_stream_for_the_watch() -> None:
+    pytest.importorskip("omniact_sim_mujoco")
+    from types import SimpleNamespace
+
+    from omniact_sim_mujoco.drivers import SimCamera, SimCameraConfig
+    from omniact_sim_mujoco.plugin import drivers
+    from omniact_sim_mujoco.world import SimWorld
+
+    from omniact_sdk.monitors.calibration import SceneCalibration
+
+    world = SimWorld.tabletop(40001)
+    specs = (("front", "front", "rgb"), ("front_depth", "front", "depth"), ("wrist", "wrist", "rgb"),
+             ("wrist_depth", "wrist", "depth"))
+    cams = {n: SimCamera(SimCameraConfig(camera=c, stream=s), world=world, name=n) for n, c, s in specs}
+    try:
+        for c in cams.values():
+            c.configure()
+        cal = SceneCalibration.load(drivers.omniact_monitor_calibration(SimpleNamespace(devices=cams)))
+        assert cal.depth_cameras() == ["front_depth"] and set(cal.wrist_cameras()) == {"wrist", "wrist_depth"}
+        assert "gripper" in cal.cameras["wrist_depth"].regions
+    finally:
+        for c in cams.values():
+            c.shutdown()
+        world.close()

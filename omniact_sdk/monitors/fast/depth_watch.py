@@ -24,7 +24,7 @@ Cues, per sample (depth read at about ``depth_width`` pixels across):
   held: from then on losing it from the gripper is expected. The place
   volumes end below the carry height, so an object carried over the target
   is not "in" it (a parallax-free test; no stillness wait, no deferral).
-- *displaced*: before anything was held, surface gone from the source
+- *displaced*: until anything came between the fingers, surface gone from the source
   volume's lowest ``displaced_layer_m`` (where objects rest; the arm moves
   above it) and new surface there ``displaced_m`` or more away;
 - *no progress*: no depth frame changed for ``stall_s``.
@@ -92,6 +92,7 @@ class DepthWatch(WatchSession):
     prev_obj: Optional["np.ndarray"] = None  # its held-object pixels
     prev_t: Optional[float] = None
     peak: int = 0  # most held-object pixels seen
+    reached: bool = False  # something came between the fingers: the displaced cue is over
     settled: int = 0  # samples in a row the object sat still between the fingers (before it first counted as held)
     lifted: bool = False
     placed: bool = False
@@ -175,7 +176,7 @@ class DepthWatch(WatchSession):
             if target is not None and nearer.any():
                 pts, area = _points(geom, d1, nearer, 1)
                 arrived = max(arrived, float(area[_inside(pts, target, 0.004)].sum()) * 1e4)
-            if source is not None and not self.peak:
+            if source is not None and not self.reached:
                 farther = ok & (d1 > d0 + tol)
                 if farther.any():
                     pts0, area0 = _points(geom, d0, farther, 1)
@@ -249,9 +250,10 @@ class DepthWatch(WatchSession):
             what = "is slipping out of the gripper" if slipping and not gone else "is no longer in the gripper"
             return Anomaly("object_lost", f"the {item} {what} and not in the {self.task.target}",
                            camera=self.wrist, sim_time=t, timestamp=stamp, evidence=evidence)
-        # Only while the gripper is still above the object (nothing near between the fingers): lower down the
-        # fingers themselves nudge it and come into the source's lowest layer.
-        displaced = (not self.peak and n_obj < 0.05 * area and left >= s.displaced_cm2 and shift >= s.displaced_m)
+        # Only until the gripper reached the object (anything near between the fingers, once): lower down the
+        # fingers themselves nudge it and come into the source's lowest layer, and a lifted object leaves it.
+        self.reached = self.reached or n_obj >= 0.05 * area
+        displaced = not self.reached and left >= s.displaced_cm2 and shift >= s.displaced_m
         if self._agree("object_displaced", displaced):
             return Anomaly("object_displaced", f"the {item} moved away from where it was seen in the "
                                                f"{self.task.source or 'scene'} before the gripper reached it",

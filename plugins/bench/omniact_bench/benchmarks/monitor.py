@@ -6,9 +6,13 @@ captured before, during and after; the evaluation oracle labels it (positive =
 the object ends in the target, the paper's "expected post-action state
 achieved"); every monitor then judges the same frames without the oracle.
 Trials marked ``preempt`` are also run live through the executor in real
-time with the open-loop skill and the fast monitor at ``--rate`` Hz; the
-preemption latency is the perturbation's onset to the devices halted, both in
-sim time.
+time with the open-loop skill and the fast monitor at ``--rate`` Hz, the
+cameras' depth streams included (so the fast tier watches with its depth
+watch; ``--no-depth``: the hue watch); the preemption latency is the
+perturbation's onset to the devices halted, both in sim time, and each live
+run says where it went (onset to the frame that showed it, frame to verdict,
+verdict to halt). ``--live-only`` reruns only the live runs and writes their
+keys over a set's existing results.
 
 Monitors: ``fast`` (pixels), ``depth`` (3-D change from the fixed cameras'
 depth, rendered with the colour), ``learned`` (the CNN, when torch and the
