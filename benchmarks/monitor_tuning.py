@@ -26,6 +26,7 @@ tuning range only, every class incl. the white bowls and the black remote:
 
     python benchmarks/monitor_tuning.py record --depth --dir /tmp/t25/A --seed tune-depth-watch:A --nominal 24 --slip 24 --remove 12
     python benchmarks/monitor_tuning.py record --depth --dir /tmp/t25/B --seed tune-depth-watch:B --nominal 0 --slip 16 --remove 8
+    python benchmarks/monitor_tuning.py record --depth --dir /tmp/t25/C --seed tune-depth-watch:C --nominal 30 --slip 0 --remove 0
     python benchmarks/monitor_tuning.py replay --dir /tmp/t25/A --verbose
 
 Recordings are large (about 400 MB each, raw frames) and go to ``--dir``
