@@ -239,8 +239,8 @@ class DepthWatch(WatchSession):
         if held and in_target and not slipping:
             self.placed = True  # lowered into the target: letting go of it from now on is the plan
         self.prev_t = t
-        evidence = {"grip_px": n_obj, "grip_peak": self.peak, "away_mm": round(away * 1000, 1), "toward_mm": round(toward * 1000, 1), "scene_m": round(scene, 3),
-                    "grip_m": round(depth, 3), "arrived_cm2": round(arrived, 1), "left_cm2": round(left, 1),
+        evidence = {"grip_px": n_obj, "grip_peak": self.peak, "away_mm": round(away * 1000, 1),
+                    "toward_mm": round(toward * 1000, 1), "scene_m": round(scene, 3), "grip_m": round(depth, 3), "arrived_cm2": round(arrived, 1), "left_cm2": round(left, 1),
                     "lifted": self.lifted, "put_down": self.placed}
         self.evidence = evidence  # the last sample's, for tuning traces
         item = self.task.item
