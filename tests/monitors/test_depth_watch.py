@@ -129,16 +129,10 @@ def test_hue_watch_without_depth_and_when_asked() -> None:
     both = {**colour, **_frames(0.0, _fixed(-0.3), _wrist(None))}
     assert isinstance(FastMonitor(CAL).begin(TASK, both), DepthWatch)
     assert isinstance(FastMonitor(CAL, watch="hue").begin(TASK, both), StallWatch)
-    # A coloured object keeps the hue watch unless the depth watch is asked for; one the colour model
-    # cannot find at the start is reported missing by either.
-    from omniact_sdk.monitors.fast.watch import FastWatch
-
+    # A coloured object the colour model cannot find at the start is still reported missing.
     pill = WatchTask("pick_and_place", {"item_name": "pillbox", "source": "tray", "target": "basket"})
-    assert isinstance(FastMonitor(CAL).begin(pill, both), FastWatch)
-    assert isinstance(FastMonitor(CAL, watch="depth").begin(pill, both), DepthWatch)
-    for mode in ("auto", "depth"):
-        found = FastMonitor(CAL, watch=mode).begin(pill, both).check(both)
-        assert found is not None and found.kind == "object_missing"
+    found = FastMonitor(CAL).begin(pill, both).check(both)
+    assert found is not None and found.kind == "object_missing"
 
 
 def test_check_is_quick_on_full_size_frames() -> None:

@@ -40,10 +40,8 @@ class FastMonitorSettings(BaseModel):
                                                                  "the slip and stillness cues (a simulator running "
                                                                  "faster than real time samples sparser)")
     # The depth watch (used when a wrist depth frame and a calibrated fixed depth frame are there).
-    watch: Literal["auto", "depth", "hue"] = Field(
-        default="auto", description="pick-and-place watch. auto: hue for objects with a colour model, depth (when "
-                                    "the frames allow it) for those without one or that colour cannot tell (white, "
-                                    "grey, black); depth: depth whenever the frames allow it; hue: hue always")
+    watch: Literal["auto", "hue"] = Field(default="auto", description="pick-and-place watch: depth when the frames "
+                                                                      "allow it, else hue (auto); or hue always")
     depth_width: int = Field(default=160, ge=16, description="depth frames are read at about this width")
     grip_near_m: float = Field(default=0.15, gt=0, description="wrist depth nearer than this in the gripper region "
                                                                "may be the held object")
@@ -127,11 +125,7 @@ class FastMonitor(Monitor):
         from .depth_watch import DepthWatch, depth_ready
 
         mode = self.settings.watch
-        # auto keeps the hue watch where it sees the object: on the 40-task suite the depth watch everywhere
-        # lost 2 of 120 full runs to false halts on bottles (they tilt in the grip), the hue watch none.
-        colourless = self.colour_blind(task) or self.calibration.appearance(task.item) is None
-        wants_depth = mode == "depth" or (mode == "auto" and colourless)
-        if task.is_manipulation and wants_depth and depth_ready(self, before):
+        if task.is_manipulation and mode != "hue" and depth_ready(self, before):
             # Object-agnostic; the colour model, where the object has one, only says if it is missing.
             missing = ""
             seen = any(c in before for c in self.calibration.fixed_cameras())
