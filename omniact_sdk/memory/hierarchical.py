@@ -98,6 +98,7 @@ class HierarchicalMemory:
         self._reader: Optional[DurableReader] = meaning if isinstance(meaning, DurableReader) else None
         self._use_meaning = bool(meaning)
         self._updates: Optional[UpdateReader] = None
+        self._updates_missing = False  # no usable update weights: change words alone say what is news
         self._vectors = VectorIndex(None)
         self._load()
 
@@ -272,25 +273,35 @@ class HierarchicalMemory:
         todo = [i for i, r in enumerate(readings) if (revocations or not r.revocation) and r.vector is not None]
         if not todo or not self._vectors.enabled:
             return [False] * len(readings)
-        if self._updates is None:
-            try:
-                self._updates = UpdateReader()
-            except (OSError, ValueError) as exc:  # weights missing or for another model: change words only
-                log.warning("memory: no update reader (%s); changes are found by change words", exc)
-                self._updates = False  # type: ignore[assignment]
+        updates = self._update_reader()
         out = [False] * len(readings)
-        probs = (self._updates.probability([readings[i].vector for i in todo], [readings[i].text for i in todo])
-                 if self._updates else [0.0] * len(todo))
-        bar = self._updates.threshold if self._updates else 1.0
+        probs = (updates.probability([readings[i].vector for i in todo], [readings[i].text for i in todo])
+                 if updates is not None else [0.0] * len(todo))
+        bar = updates.threshold if updates is not None else 1.0
         for i, p in zip(todo, probs):
             out[i] = p >= bar or (words and has_change_word(readings[i].text))
         # The news may sit in one clause ("the model ship has set hard, you can dust around it").
-        rest = [(i, c) for i in todo if not out[i] and self._updates for c in _clauses(readings[i].text)]
-        if rest:
+        rest = [(i, c) for i in todo if not out[i] and updates is not None for c in _clauses(readings[i].text)]
+        if rest and updates is not None:
             vecs = self._vectors.encoder.encode([c for _, c in rest])  # type: ignore[union-attr]
-            for (i, _), p in zip(rest, self._updates.probability(vecs, [c for _, c in rest])):
+            for (i, _), p in zip(rest, updates.probability(vecs, [c for _, c in rest])):
                 out[i] = out[i] or p >= bar
         return out
+
+    def _update_reader(self) -> Optional[UpdateReader]:
+        """The shipped update reader, or None (with one warning) when its weights are
+        missing or were trained on another encoder's embeddings."""
+        if self._updates is None and not self._updates_missing:
+            try:
+                reader = UpdateReader()
+                encoder = getattr(self._vectors.encoder, "name", None)
+                if reader.encoder_name != encoder:
+                    raise ValueError(f"its weights are for {reader.encoder_name!r}, not {encoder!r}")
+                self._updates = reader
+            except (OSError, ValueError) as exc:
+                log.warning("memory: no update reader (%s); changes are found by change words", exc)
+                self._updates_missing = True
+        return self._updates
 
     def _as_change(self, reading: Reading) -> Reading:
         """A sentence read as no rule that changes a rule in force to a new value

@@ -100,3 +100,23 @@ def test_missing_update_weights_degrade_to_change_words(reader: DurableReader, m
         _said(mem, "The green bags are for recycling.", "We switched to the blue recycling bags.")
     assert "no update reader" in caplog.text
     assert _rules(mem) == ["We switched to the blue recycling bags."]
+
+
+def test_update_weights_for_another_encoder_degrade_to_change_words(reader: DurableReader,
+                                                                    monkeypatch: pytest.MonkeyPatch,
+                                                                    caplog: pytest.LogCaptureFixture) -> None:
+    import omniact_sdk.memory.hierarchical as hier
+
+    real = hier.UpdateReader
+
+    def other_encoder():
+        r = real()
+        r.encoder_name = "some-other-model"
+        return r
+
+    monkeypatch.setattr(hier, "UpdateReader", other_encoder)
+    mem = HierarchicalMemory(meaning=reader)
+    with caplog.at_level(logging.WARNING, logger="omniact.memory"):
+        _said(mem, "Keep Wednesday evenings free, I have pottery class.", "The pottery studio shut down for good.")
+    assert "some-other-model" in caplog.text
+    assert "Keep Wednesday evenings free, I have pottery class." in _rules(mem)  # no change word: nothing retired
