@@ -48,6 +48,24 @@ def test_lerobot_stats_tool_reads_it(tiny_dataset: Path) -> None:
     assert np.allclose(stats["mean"], ds.meta.stats["observation.state"]["mean"], atol=1e-4)
 
 
+def test_lerobot_visualiser_reads_it(tiny_dataset: Path, tmp_path: Path) -> None:
+    """lerobot's own visualiser (``lerobot-dataset-viz``, the console script) logs an episode to a
+    Rerun recording file, with no display."""
+    import os
+
+    pytest.importorskip("rerun", reason="rerun-sdk is not installed (scripts/setup.sh installs it with lerobot)")
+    script = Path(sys.executable).with_name("lerobot-dataset-viz")
+    if not script.exists():
+        pytest.skip(f"lerobot-dataset-viz is not installed beside {sys.executable}")
+    out = subprocess.run([str(script), "--repo-id", "omniact/sim_pick_place", "--root", str(tiny_dataset),
+                          "--episode-index", "0", "--mode", "local", "--save", "1", "--output-dir", str(tmp_path),
+                          "--num-workers", "0"],
+                         capture_output=True, text=True, timeout=180, env={**os.environ, "HF_HUB_OFFLINE": "1"})
+    assert out.returncode == 0, out.stderr[-2000:]
+    recordings = list(tmp_path.glob("*.rrd"))
+    assert len(recordings) == 1 and recordings[0].stat().st_size > 10_000
+
+
 def test_checkpoint_is_a_lerobot_checkpoint(tiny_checkpoint: Path) -> None:
     from lerobot.policies.act.modeling_act import ACTPolicy
 
