@@ -120,3 +120,15 @@ def test_update_weights_for_another_encoder_degrade_to_change_words(reader: Dura
         _said(mem, "Keep Wednesday evenings free, I have pottery class.", "The pottery studio shut down for good.")
     assert "some-other-model" in caplog.text
     assert "Keep Wednesday evenings free, I have pottery class." in _rules(mem)  # no change word: nothing retired
+
+
+def test_the_extraction_benchmark_scores_the_update_reader(reader: DurableReader) -> None:
+    from omniact_bench.benchmarks.memory_extraction import evaluate_updates
+
+    items = [{"text": "The swimming pool shut down in the spring.", "label": "update"},
+             {"text": "We switched to the green bin for glass.", "label": "update"},
+             {"text": "Pass me the salt.", "label": "stable"}]
+    out = evaluate_updates(items, reader.encoder)
+    assert out["items"] == 3 and out["updates"] == 2
+    assert out["change_words"] == {"precision": 1.0, "recall": 0.5}  # "switched" only
+    assert 0.0 <= out["reader"]["precision"] <= 1.0 and 0.0 <= out["reader"]["recall"] <= 1.0

@@ -84,11 +84,33 @@ def evaluate(split: str) -> dict[str, Any]:
     cues = [(it["text"], it["label"], _read_by_cues(it["text"]).label) for it in items]
     out = {"split": split, "reader": "meaning" if reader.uses_model else "cue words",
            "ms_per_sentence": round(ms, 2), "meaning": score(meaning), "cue_words": score(cues)}
+    updates = DATA / f"update_{split}.json"
+    if updates.exists() and reader.uses_model:
+        out["update_reader"] = evaluate_updates(json.loads(updates.read_text("utf-8"))["items"], reader.encoder)
     if split == "dev" and reader.uses_model:
         # The shipped reader is trained on dev: its dev score is a training score.
         out["note"] = "the reader is trained on this split; meaning_cross_validated is the honest dev number"
         out["meaning_cross_validated"] = cross_validate([(it["text"], it["label"]) for it in items])
     return out
+
+
+def evaluate_updates(items: list[dict[str, str]], encoder: Any) -> dict[str, Any]:
+    """Precision and recall of ``update`` for the update reader (memory/updates.py), and for the
+    change words alone (what memory used before it), on labelled sentences."""
+    from omniact_sdk.memory.meaning import has_change_word
+    from omniact_sdk.memory.updates import UpdateReader
+
+    reader = UpdateReader()
+    texts = [it["text"] for it in items]
+    gold = [it["label"] == "update" for it in items]
+    probs = reader.probability(encoder.encode(texts), texts)
+
+    def pr(said: list[bool]) -> dict[str, Any]:
+        tp = sum(s and g for s, g in zip(said, gold))
+        return {"precision": round(tp / max(1, sum(said)), 3), "recall": round(tp / max(1, sum(gold)), 3)}
+
+    return {"items": len(items), "updates": sum(gold), "reader": pr([p >= reader.threshold for p in probs]),
+            "change_words": pr([has_change_word(t) for t in texts])}
 
 
 def main(splits: list[str], out: Path) -> int:
@@ -106,5 +128,11 @@ def main(splits: list[str], out: Path) -> int:
             m = r[name]
             print(f"{s:<9}{name:<25}{m['durable_precision'] or 0:>10.2f}{m['durable_recall'] or 0:>7.2f}"
                   f"{m['revocation_precision'] or 0:>10.2f}{m['revocation_recall'] or 0:>7.2f}{m['label_accuracy']:>8.2f}")
+    for s, r in report.items():
+        if "update_reader" in r:
+            u = r["update_reader"]
+            print(f"{s:<9}update reader: P {u['reader']['precision']:.2f} R {u['reader']['recall']:.2f}; "
+                  f"change words: P {u['change_words']['precision']:.2f} R {u['change_words']['recall']:.2f} "
+                  f"({u['updates']} updates of {u['items']})")
     print(f"wrote {path}")
     return 0
