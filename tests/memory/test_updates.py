@@ -123,7 +123,8 @@ def test_update_weights_for_another_encoder_degrade_to_change_words(reader: Dura
 
 
 def test_the_extraction_benchmark_scores_the_update_reader(reader: DurableReader) -> None:
-    from omniact_bench.benchmarks.memory_extraction import evaluate_updates
+    evaluate_updates = pytest.importorskip("omniact_bench.benchmarks.memory_extraction",
+                                           reason="the bench plugin is not installed").evaluate_updates
 
     items = [{"text": "The swimming pool shut down in the spring.", "label": "update"},
              {"text": "We switched to the green bin for glass.", "label": "update"},
