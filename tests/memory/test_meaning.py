@@ -21,16 +21,6 @@ from omniact_sdk.memory.records import ReflectionKind  # noqa: E402
 T0 = 1_780_000_000.0
 
 
-@pytest.fixture(scope="module")
-def reader() -> DurableReader:
-    from omniact_sdk.nlu.encoder import MiniLMEncoder, ModelMissing
-
-    try:
-        return DurableReader(MiniLMEncoder())
-    except ModelMissing as exc:
-        pytest.skip(str(exc))
-
-
 def _said(mem: HierarchicalMemory, text: str, t: float, speaker: str = "user") -> None:
     mem.record(UserRequest(text=text, timestamp=t, speaker=speaker))
 

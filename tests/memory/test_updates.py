@@ -19,16 +19,6 @@ from omniact_sdk.memory.updates import UPDATE_LABELS, UpdateReader, load_update_
 T0 = 1_790_000_000.0
 
 
-@pytest.fixture(scope="module")
-def reader() -> DurableReader:
-    from omniact_sdk.nlu.encoder import MiniLMEncoder, ModelMissing
-
-    try:
-        return DurableReader(MiniLMEncoder())
-    except ModelMissing as exc:
-        pytest.skip(str(exc))
-
-
 def _said(mem: HierarchicalMemory, *texts: str) -> None:
     for i, text in enumerate(texts):
         mem.record(UserRequest(text=text, timestamp=T0 + 600 * i))

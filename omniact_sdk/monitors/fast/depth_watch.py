@@ -35,8 +35,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Optional
 
-from ..base import Anomaly, FrameSet, WatchSession, WatchTask
+from ..base import Anomaly, FrameSet, WatchTask
 from .pixels import frame_time
+from .watch import PickCues
 
 if TYPE_CHECKING:
     import numpy as np
@@ -81,7 +82,7 @@ class _Fixed:
 
 
 @dataclass
-class DepthWatch(WatchSession):
+class DepthWatch(PickCues):
     mon: "FastMonitor"
     task: WatchTask
     before: FrameSet
@@ -98,8 +99,6 @@ class DepthWatch(WatchSession):
     placed: bool = False
     last_wrist: Optional["np.ndarray"] = None
     wrist_moved: bool = False
-    still_since: Optional[float] = None
-    streak: dict[str, int] = field(default_factory=dict)
     evidence: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -110,11 +109,6 @@ class DepthWatch(WatchSession):
                 self.fixed[cam] = _Fixed(_sub(f, s.depth_width))
         cams = wrist_depth_cameras(self.mon, self.before)
         self.wrist = cams[0] if cams else ""
-
-    def _agree(self, kind: str, now: bool) -> bool:
-        n = self.streak.get(kind, 0) + 1 if now else 0
-        self.streak[kind] = n
-        return n >= self.mon.settings.confirm
 
     # -- the cues -------------------------------------------------------------
     def _grip(self, frames: FrameSet) -> Optional[tuple["np.ndarray", "np.ndarray", float]]:
@@ -255,15 +249,5 @@ class DepthWatch(WatchSession):
         self.reached = self.reached or n_obj >= 0.05 * area
         displaced = not self.reached and left >= s.displaced_cm2 and shift >= s.displaced_m
         if self._agree("object_displaced", displaced):
-            return Anomaly("object_displaced", f"the {item} moved away from where it was seen in the "
-                                               f"{self.task.source or 'scene'} before the gripper reached it",
-                           sim_time=t, timestamp=stamp, evidence=evidence)
-        if t is not None:
-            if moving:
-                self.still_since = None
-            else:
-                self.still_since = t if self.still_since is None else self.still_since
-                if t - self.still_since >= s.stall_s:
-                    return Anomaly("no_progress", f"nothing in view changed for {t - self.still_since:.1f} s",
-                                   sim_time=t, timestamp=stamp, evidence=evidence)
-        return None
+            return self._displaced(t, stamp, evidence)
+        return self._stalled(moving, t, stamp, evidence)

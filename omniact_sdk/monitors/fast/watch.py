@@ -5,7 +5,7 @@ progress), :class:`StallWatch` for everything else (no progress)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Mapping, Optional
+from typing import TYPE_CHECKING, Any, Mapping, Optional
 
 from ..base import Anomaly, FrameSet, WatchSession, WatchTask, colour_frames
 from .pixels import (View, arrival, centroid, changed, dilate, dist, frame_time, grow, hue_pixels, is_shown,
@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from ..appearance import Prepared
     from .monitor import FastMonitor
 
-__all__ = ["FastWatch", "StallWatch"]
+__all__ = ["FastWatch", "PickCues", "StallWatch"]
 
 
 class StallWatch(WatchSession):
@@ -54,8 +54,44 @@ class StallWatch(WatchSession):
         return None
 
 
+@dataclass(kw_only=True)
+class PickCues(WatchSession):
+    """What the two pick-and-place watches (hue, depth) share: the confirmation streak of each
+    anomaly kind, the displaced verdict and the stall clock."""
+
+    if TYPE_CHECKING:  # set by the subclass (annotations here would make fields)
+        mon: "FastMonitor"
+        task: WatchTask
+    streak: dict[str, int] = field(default_factory=dict)
+    still_since: Optional[float] = None
+
+    def _agree(self, kind: str, now: bool) -> bool:
+        n = self.streak.get(kind, 0) + 1 if now else 0
+        self.streak[kind] = n
+        return n >= self.mon.settings.confirm
+
+    def _displaced(self, t: Optional[float], stamp: Optional[float], evidence: dict[str, Any]) -> Anomaly:
+        return Anomaly("object_displaced", f"the {self.task.item} moved away from where it was seen in the "
+                                           f"{self.task.source or 'scene'} before the gripper reached it",
+                       sim_time=t, timestamp=stamp, evidence=evidence)
+
+    def _stalled(self, moving: bool, t: Optional[float], stamp: Optional[float],
+                 evidence: dict[str, Any]) -> Optional[Anomaly]:
+        """'no progress' once nothing in view changed for ``stall_s``."""
+        if t is None:
+            return None
+        if moving:
+            self.still_since = None
+            return None
+        self.still_since = t if self.still_since is None else self.still_since
+        if t - self.still_since >= self.mon.settings.stall_s:
+            return Anomaly("no_progress", f"nothing in view changed for {t - self.still_since:.1f} s",
+                           sim_time=t, timestamp=stamp, evidence=evidence)
+        return None
+
+
 @dataclass
-class FastWatch(WatchSession):
+class FastWatch(PickCues):
     mon: "FastMonitor"
     task: WatchTask
     views: list[View]
@@ -63,8 +99,6 @@ class FastWatch(WatchSession):
     before: FrameSet
     held_peak: int = 0
     held: bool = False
-    streak: dict[str, int] = field(default_factory=dict)
-    still_since: Optional[float] = None
     last: dict[str, "Prepared"] = field(default_factory=dict)
     grip_peak: int = 0  # the object's whole-wrist-view size (quarter scale) while held
     grip_prev: Optional[tuple[int, int]] = None  # (grip px, wrist px) at the previous sample, while lifted
@@ -77,11 +111,6 @@ class FastWatch(WatchSession):
     last_t: Optional[float] = None  # frame time of the previous sample
     doubt: str = ""  # lost from the gripper while looking put down ("still" / "hidden"): the next sample decides
     hue_sat: tuple[int, int] = (0, 0)  # the object's nominal hue and saturation (OpenCV units)
-
-    def _agree(self, kind: str, now: bool) -> bool:
-        n = self.streak.get(kind, 0) + 1 if now else 0
-        self.streak[kind] = n
-        return n >= self.mon.settings.confirm
 
     def check(self, frames: FrameSet) -> Optional[Anomaly]:
         from ..appearance import prepare
@@ -183,18 +212,8 @@ class FastWatch(WatchSession):
         displaced = (not self.held and at_spot < s.left_frac and in_source >= s.left_frac
                      and self._moved_away(preps))
         if self._agree("object_displaced", displaced):
-            return Anomaly("object_displaced", f"the {item} moved away from where it was seen in the "
-                                               f"{self.task.source or 'scene'} before the gripper reached it",
-                           sim_time=t, timestamp=stamp, evidence=evidence)
-        if t is not None:
-            if moving:
-                self.still_since = None
-            else:
-                self.still_since = t if self.still_since is None else self.still_since
-                if t - self.still_since >= s.stall_s:
-                    return Anomaly("no_progress", f"nothing in view changed for {t - self.still_since:.1f} s",
-                                   sim_time=t, timestamp=stamp, evidence=evidence)
-        return None
+            return self._displaced(t, stamp, evidence)
+        return self._stalled(moving, t, stamp, evidence)
 
     def _resting_at_target(self, v: View, new: "np.ndarray") -> tuple["np.ndarray", bool]:
         """Put down, as camera ``v`` sees it: object pixels newly at the target (a
