@@ -127,9 +127,12 @@ class Executor:
         self._estop_deactivated: set[str] = set()
 
     # -- safety ------------------------------------------------------------------
-    def emergency_stop(self, reason: str = "emergency stop") -> list[str]:
-        """Halt every device and latch; callable from any thread. Returns device errors."""
-        self.estop.trigger(reason)
+    def emergency_stop(self, reason: str = "emergency stop", *, cancel: bool = False) -> list[str]:
+        """Halt every device and latch; callable from any thread. Returns device errors.
+
+        ``cancel=True``: the latch serves a caller's cancel of the running request, so a
+        physical call it keeps from starting is reported CANCELLED rather than REJECTED."""
+        self.estop.trigger(reason, cancel=cancel)
         with self._running_lock:
             halters = list(self._running.values())
             stops = list(self._cyber_stops.values())
@@ -300,6 +303,9 @@ class Executor:
         from ..monitors.base import WatchTask
 
         if self.estop.latched:
+            if self.estop.for_cancel:  # the cancel landed between the plan and the start
+                return CallOutcome(call=bound.call, result=SkillResult.failure(
+                    ResultCode.CANCELLED, f"{bound.name} was not started: {self.estop.reason}", emergency_stop=True))
             return CallOutcome(call=bound.call, result=SkillResult.failure(
                 ResultCode.REJECTED, f"emergency stop is latched ({self.estop.reason}); physical calls are refused "
                                      "until reset_emergency_stop()", emergency_stop=True))

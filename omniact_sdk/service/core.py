@@ -274,7 +274,7 @@ class Service:
             if not executor.estop.latched:
                 self._cancel_latched = True
         self.bus.publish("cancelling", request_id=rec.id, text=reason)
-        executor.emergency_stop(reason)
+        executor.emergency_stop(reason, cancel=True)
 
     # -- the e-stop ------------------------------------------------------------------
     def estop(self, reason: str = "emergency stop (API)", source: str = "api") -> list[str]:

@@ -181,6 +181,22 @@ def test_emergency_stop_latches_and_refuses(rig: Any, make_step: Callable[..., A
         assert again.result.ok
 
 
+def test_a_cancel_latched_before_the_start_reports_cancelled(rig: Any, make_step: Callable[..., Any],
+                                                            scripted: Any) -> None:
+    # The service cancels a request with the e-stop latch; a call it keeps from starting was
+    # cancelled by the caller, not refused for safety. An operator's e-stop over it takes it over.
+    with Executor(rig, monitor=scripted(), config=fast_config()) as ex:
+        ex.emergency_stop("request r1 cancelled", cancel=True)
+        out = ex.execute(make_step(("move", {"to": 0.5}))).outcomes[0]
+        assert out.result.code is ResultCode.CANCELLED and "not started" in out.result.message
+        assert rig["arm"].get_state().joints[0] < 0.1
+        ex.emergency_stop("button pressed")
+        refused = ex.execute(make_step(("move", {"to": 0.5}))).outcomes[0]
+        assert refused.result.code is ResultCode.REJECTED
+        ex.reset_emergency_stop()
+        assert not ex.estop.for_cancel and ex.execute(make_step(("move", {"to": 0.2}))).outcomes[0].result.ok
+
+
 def test_monitor_that_cannot_start_refuses_the_call(rig: Any, make_step: Callable[..., Any], scripted: Any) -> None:
     mon = scripted()
     mon.begin = lambda task, before: (_ for _ in ()).throw(RuntimeError("no calibration"))  # type: ignore[method-assign]
