@@ -16,7 +16,7 @@ Cues, per sample (depth read at about ``depth_width`` pixels across):
   moves away from the camera at once (a few mm in its first 30-50 ms), a
   removed one leaves the scene behind it in view; an object tilting in the
   grip moves a part toward the camera about as much (a tenth of its pixels
-  nearer by ``still_m`` or a quarter of the rest's move rules a slip out).
+  nearer by ``still_m`` or ``tilt_share`` of the rest's move rules a slip out).
   Lifted, the fingers have closed: what closing them moves is not looked at;
 - *gone*: the held object's pixels fell below ``lost_frac`` of their peak;
 - *put down*: new surface inside the target's volume (fixed depth cameras,
@@ -225,10 +225,11 @@ class DepthWatch(PickCues):
             self.peak = max(self.peak, n_obj)
             self.lifted = self.lifted or scene - depth >= s.lift_m
         in_target = arrived >= s.arrive_cm2
-        # A tilt moves part of the object toward the camera about as much as the rest away; a slip moves it all
-        # away (the fingers closing behind a fallen object come nearer, a small share next to its fall).
+        # A tilt moves part of the object toward the camera about as much as the rest away (on the tuning
+        # recordings a tenth moved at least 1.1x as far toward); a slip moves it mostly away (the fingers
+        # closing behind a fallen object come nearer, a small share next to its fall).
         slipping = (self.lifted and timely and away >= s.slip_m
-                    and toward <= max(s.still_m, away / 4))
+                    and toward <= max(s.still_m, away * s.tilt_share))
         gone = self.peak > 0 and n_obj < s.lost_frac * self.peak
         if held and in_target and not slipping:
             self.placed = True  # lowered into the target: letting go of it from now on is the plan

@@ -52,9 +52,13 @@ class FastMonitorSettings(BaseModel):
     slip_m: float = Field(default=0.005, gt=0, description="the held object's pixels moved this much farther from "
                                                            "the wrist camera (median) since the previous sample: "
                                                            "slipping or removed")
-    still_m: float = Field(default=0.003, gt=0, description="a tenth of the object's pixels this much nearer (or a "
-                                                            "quarter of the others' move) is a tilt in the grip, "
+    still_m: float = Field(default=0.003, gt=0, description="a tenth of the object's pixels this much nearer (or "
+                                                            "tilt_share of the others' move) is a tilt in the grip, "
                                                             "not a slip")
+    tilt_share: float = Field(default=0.5, gt=0, le=1, description="a tilt moves a tenth of the object's pixels "
+                                                                   "toward the camera about as far as the rest "
+                                                                   "away (1:1); a slip moves them at most this "
+                                                                   "share of that")
     depth_change_m: float = Field(default=0.012, gt=0, description="a fixed depth camera's new surface: nearer by "
                                                                    "this (plus 1% of the range)")
     arrive_cm2: float = Field(default=6.0, gt=0, description="new surface inside the target's volume that means "

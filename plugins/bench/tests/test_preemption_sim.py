@@ -12,6 +12,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 pytestmark = pytest.mark.sim
 
 PICK = {"item_name": "pillbox", "source": "tray", "target": "basket"}
+PICK_TRIAL = {"seed": 3, "item": "pillbox", "source": "tray", "target": "basket", "preempt": True}
 
 
 @pytest.fixture
@@ -143,3 +144,25 @@ def test_white_bowl_is_watched_by_depth(perturbation: Any) -> None:
     else:
         assert res["preempted"] and res["anomaly"] == "object_lost", res
         assert res["halted_sim"] > res["onset_sim"]
+
+
+def test_live_trials_say_whether_a_halt_caught_a_natural_failure() -> None:
+    """The live benchmark's oracle labelling: a run whose object leaves the fingers by itself (no perturbation;
+    seed 40793 of the tuning range drops the pillbox while lifting it) and is halted is a natural failure
+    caught, not a false halt; a clean run held its object and lost nothing."""
+    pytest.importorskip("omniact_sim_mujoco")
+    from omniact_bench.benchmarks.monitor_cases import Trial
+    from omniact_bench.benchmarks.sim_trials import run_live_trial
+    from omniact_sdk.monitors.fast import FastMonitor
+
+    cams = ("front", "side", "wrist")
+    dropped = run_live_trial(Trial(id="drop", seed=40793, item="pillbox", source="tray", target="table",
+                                   lighting=0.88, camera_noise=8.0, preempt=True),
+                             cams, 320, 240, 10.0, lambda cal: FastMonitor(cal), depth=cams)
+    assert dropped["held_once"] and dropped["released_sim"] is not None and dropped["final_location"] != "table"
+    if dropped["preempted"]:  # (the monitor's call; the labelling is what is tested)
+        assert dropped["lost_by_itself"] and dropped["released_sim"] <= dropped["halted_sim"]
+    clean = run_live_trial(Trial(id="clean", **PICK_TRIAL), cams, 320, 240, 10.0, lambda cal: FastMonitor(cal),
+                           depth=cams)
+    assert clean["code"] == "OK" and clean["held_once"] and not clean["lost_by_itself"]
+    assert clean["final_location"] == "basket"

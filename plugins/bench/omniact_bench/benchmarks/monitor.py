@@ -187,7 +187,9 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
             res.update(id=trial.id, item=trial.item, perturbation=(trial.perturbation or {}).get("kind", ""))
             live.append(res)
             print(f"  live {trial.id:>16} {trial.item:>8} {res['perturbation'] or 'nominal':<16} {res['code']:<10} "
-                  f"anomaly={res['anomaly']} latency={_r(res['preemption_ms'], 1)} ms", flush=True)
+                  f"anomaly={res['anomaly']} latency={_r(res['preemption_ms'], 1)} ms"
+                  + (" (the object had left the gripper by itself)" if res["preempted"] and res["lost_by_itself"]
+                     and res["preemption_ms"] is None else ""), flush=True)
     perturbed = [r for r in live if r["perturbation"]]
     lat = [r["preemption_ms"] for r in perturbed if r["preempted"] and r["preemption_ms"] is not None]
     result = {
@@ -211,8 +213,14 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
         "live_runs": len(live),
         "preempted": f"{len(lat)}/{len(perturbed)} perturbed live runs halted after the onset",
         "not_preempted": [r["id"] for r in perturbed if not r["preempted"]],
-        "false_preemptions": f"{sum(r['preempted'] for r in nominal_live)}/{len(nominal_live)} nominal live runs, "
-                             f"{len(early)}/{len(perturbed)} perturbed live runs halted before the onset",
+        # A halt is false when the oracle says the object was still in hand (or never lost): a nominal run
+        # whose grasp failed by itself (the object held, then dropped) was rightly halted.
+        "false_preemptions": f"{sum(r['preempted'] and not r.get('lost_by_itself') for r in nominal_live)}/"
+                             f"{len(nominal_live)} nominal live runs, "
+                             f"{sum(not r.get('lost_by_itself') for r in early)}/{len(perturbed)} perturbed live "
+                             f"runs halted before the onset",
+        "natural_failures_halted": [r["id"] for r in nominal_live + early
+                                    if r["preempted"] and r.get("lost_by_itself")],
         "watch_check_ms_median": _r(statistics.median([r["check_ms_median"] for r in live if r["check_ms_median"]]), 3)
         if any(r["check_ms_median"] for r in live) else None,
         "preemption_ms_max": _r(max(lat), 1) if lat else None,
@@ -221,6 +229,13 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
             for k in sorted({r["perturbation"] for r in perturbed})
             for v in [[r["preemption_ms"] for r in perturbed if r["perturbation"] == k and r["preempted"]
                        and r["preemption_ms"] is not None]]},
+        # The slip's physics apart from the monitor: the grip force drops (the onset), the object slides and
+        # leaves the fingers (the oracle), the halt comes after.
+        "slip_physics_ms": {
+            key: {"median": _r(_pct(v, 0.5), 1), "p95": _r(_pct(v, 0.95), 1), "n": len(v)}
+            for key in ("onset_to_release_ms", "release_to_halt_ms")
+            for v in [[r[key] for r in perturbed if r["perturbation"] == "slip_after_lift" and r["preempted"]
+                       and r["preemption_ms"] is not None and r.get(key) is not None]]},
         "by_perturbation": _by(rows, list(monitors), "perturbation"),
         "by_item": _by(rows, list(monitors), "item"),
         "live_watch": "hue (no depth)" if args.no_depth else "depth (wrist and fixed depth cameras)",
@@ -257,7 +272,7 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
 
 LIVE_RESULT = ("preemption_ms_median", "preemption_ms_p95")
 LIVE_DETAILS = ("monitor_rate_hz", "live_runs", "preempted", "not_preempted", "false_preemptions",
-                "watch_check_ms_median", "preemption_ms_max", "preemption_by_perturbation", "live_watch", "live")
+                "natural_failures_halted", "slip_physics_ms", "watch_check_ms_median", "preemption_ms_max", "preemption_by_perturbation", "live_watch", "live")
 
 
 def _merge_live(out: Path, fname: str, result: dict[str, Any], details: dict[str, Any]

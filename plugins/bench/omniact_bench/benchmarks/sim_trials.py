@@ -12,7 +12,8 @@ Imports the plugin lazily; nothing here runs at import time.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Sequence
+import threading
+from typing import TYPE_CHECKING, Any, Optional, Sequence
 
 # The calibration lives with the simulator, which knows the camera models.
 from omniact_sim_mujoco.calibration import WRIST_GRIPPER_REGION, project, scene_calibration
@@ -143,6 +144,41 @@ def open_loop_pick_and_place() -> Any:
     return OpenLoopPickAndPlace()
 
 
+class _GripTruth:
+    """Samples the simulator's gripper truth every 20 ms of wall time while a live trial runs: whether the
+    gripper held the trial's object, and the sim time it last let go of it (the world's lock keeps the reads
+    off a half-stepped state)."""
+
+    def __init__(self, world: Any, obj: str) -> None:
+        self.world, self.obj = world, obj
+        self.held_once, self.released_at = False, None  # type: bool, Optional[float]
+        self._holding = False
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="grip-truth", daemon=True)
+
+    def start(self) -> "_GripTruth":
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        while not self._stop.wait(0.02):
+            with self.world.lock:
+                g, t = self.world.gripper_truth(), self.world.time
+            holding = g is not None and g.holding == self.obj
+            if self._holding and not holding:
+                self.released_at = t
+            self._holding = holding
+            self.held_once = self.held_once or holding
+
+    def lost_before(self, halted: Optional[float]) -> bool:
+        """Held, then let go before ``halted`` (sim time): the halt did not cause it."""
+        return halted is not None and self.released_at is not None and self.released_at <= halted
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(1.0)
+
+
 def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, rate_hz: float,
                    monitor_factory: Any, camera_devices: Any = None, depth: Sequence[str] = ()) -> dict[str, Any]:
     """One trial run live through the executor in real time (sim time follows
@@ -154,6 +190,8 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
     the world); they are shut down with the rest. ``depth`` lists cameras whose
     depth streams are devices too (``<camera>_depth``; the wrist's gives the
     watch its object-agnostic cues)."""
+    from omniact_sim_mujoco.expert import resolve_item
+    from omniact_sim_mujoco.oracle import read_oracle
     from omniact_sim_mujoco.world import SimWorld
 
     from omniact_sdk.engine import Executor, ExecutorSettings
@@ -174,9 +212,15 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
         reg.register(open_loop_pick_and_place())
         step = reg.validate_step({"next_step": {"action": "pick_and_place", "parameters": {
             "item_name": trial.item, "source": trial.source, "target": trial.target}}})
-        with Executor(devices, monitor=monitor_factory(cal), clock=lambda: world.time,
-                      config=ExecutorSettings(monitor_rate_hz=rate_hz, verify=False)) as ex:
-            out = ex.execute(step).outcomes[0]
+        obj = resolve_item(world, trial.item, trial.source) or trial.item
+        truth = _GripTruth(world, obj).start()
+        try:
+            with Executor(devices, monitor=monitor_factory(cal), clock=lambda: world.time,
+                          config=ExecutorSettings(monitor_rate_hz=rate_hz, verify=False)) as ex:
+                out = ex.execute(step).outcomes[0]
+        finally:
+            truth.stop()
+        end = read_oracle(world)
         pre = out.result.data.get("preemption") or {}
         kinds = {"remove_object", "slip_after_lift", "displace_before_grasp"}
         onset = next((e.sim_time for e in world.oracle().perturbations if e.kind in kinds), None)
@@ -193,7 +237,20 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
                 "frame_to_verdict_ms": (detected_wall - frame_wall) * 1000 if frame_wall and detected_wall else None,
                 "verdict_to_halt_ms": (halted_wall - detected_wall) * 1000 if detected_wall and halted_wall else None,
                 "preemption_ms": latency, "checks": (out.result.data.get("monitor") or {}).get("checks"),
-                "check_ms_median": (out.result.data.get("monitor") or {}).get("check_ms_median")}
+                "check_ms_median": (out.result.data.get("monitor") or {}).get("check_ms_median"),
+                # The oracle's word on a halt: had the object already left the gripper before it (held, let go
+                # before the halt, not in hand at the end, not in the target)? Then the run had failed by
+                # itself and halting it was right.
+                "held_once": truth.held_once, "released_sim": truth.released_at,
+                # What physics takes before the fingers lose the object, and the halt after (negative: before).
+                "onset_to_release_ms": (truth.released_at - onset) * 1000
+                if truth.released_at is not None and onset is not None and truth.released_at >= onset else None,
+                "release_to_halt_ms": (halted - truth.released_at) * 1000
+                if halted is not None and truth.released_at is not None else None,
+                "final_location": end.location(obj) if obj in end.objects else None,
+                "lost_by_itself": truth.lost_before(halted) and not (end.gripper is not None
+                                                                     and end.gripper.holding == obj)
+                and (end.location(obj) if obj in end.objects else None) != trial.target}
     finally:
         for d in devices.values():
             d.shutdown()
