@@ -232,6 +232,7 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
         frame_wall, detected_wall, halted_wall = pre.get("frame_wall"), pre.get("detected_wall"), pre.get("halted_wall")
         return {"code": out.result.code.value, "preempted": out.result.code.value == "PREEMPTED",
                 "anomaly": (pre.get("anomaly") or {}).get("kind"), "onset_sim": onset, "halted_sim": halted,
+                "anomaly_evidence": (pre.get("anomaly") or {}).get("evidence"),
                 "frame_sim": seen, "onset_to_frame_ms": (seen - onset) * 1000 if seen is not None and onset is not None
                 else None,
                 "frame_to_verdict_ms": (detected_wall - frame_wall) * 1000 if frame_wall and detected_wall else None,
