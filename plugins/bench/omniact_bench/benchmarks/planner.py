@@ -9,7 +9,7 @@ matching per request, intent-planner cost per closed-loop step, and LLM-planner
 cost per step excluding model time (against a loopback server whose answer is
 instant; target <= 5 ms).
 
-``omniact bench planner [--quick] [--split dev|dev_b|heldout|all] [--config FILE] [--out DIR]``
+``omniact bench planner [--quick] [--split dev|dev_b|dev_c|heldout|all] [--config FILE] [--out DIR]``
 """
 
 from __future__ import annotations
@@ -194,9 +194,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="omniact bench planner", description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="small sizes for CI smoke")
     parser.add_argument("--out", default="benchmarks/results", help="folder for planner.json / planner.csv")
-    parser.add_argument("--split", choices=("dev", "dev_b", "heldout", "all", "none"), default="all",
-                        help="which everyday-request split(s) to score (default all: dev, dev_b and heldout; "
-                             "none: overheads only)")
+    parser.add_argument("--split", choices=("dev", "dev_b", "dev_c", "heldout", "all", "none"), default="all",
+                        help="which everyday-request split(s) to score (default all: dev, dev_b, dev_c and "
+                             "heldout; none: overheads only)")
     parser.add_argument("--config", default="embedded",
                         help="deployment whose started plugins give the skills and names (default embedded)")
     args = parser.parse_args(argv)
@@ -207,7 +207,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     # Understanding and overheads both plan with what `omniact run` plans with: the deployment's skills and names.
     registry, world = deployment_names(args.config)
     if args.split != "none":
-        splits = ["dev", "dev_b", "heldout"] if args.split == "all" else [args.split]
+        splits = ["dev", "dev_b", "dev_c", "heldout"] if args.split == "all" else [args.split]
         understanding = bench_understanding(registry, world, splits, limit=40 if args.quick else None)
     requests = _requests()
     repeats = 1 if args.quick else 5
