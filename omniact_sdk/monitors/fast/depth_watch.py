@@ -10,9 +10,11 @@ Cues, per sample (depth read at about ``depth_width`` pixels across):
   (the 90th percentile of the wrist view), so the table under a grasp is not
   the object; held once they fill ``grip_held_frac`` of the region and sat
   still for two samples (what the arm sweeps past moves);
-- *slipping / removed*: once the object is lifted (the scene lies
-  ``lift_m`` beyond it), the pixels that were the object one sample ago lie
-  ``slip_m`` or more farther away (median): an object falling out of the grip
+- *slipping / removed*: once the object is lifted (it stayed still while
+  the scene beyond moved ``ride_m``, and the scene lies ``lift_m`` beyond
+  it: what the open fingers hover over stays only while the arm does), the
+  pixels that were the object one sample ago lie ``slip_m`` or more farther
+  away (median): an object falling out of the grip
   moves away from the camera at once (a few mm in its first 30-50 ms), a
   removed one leaves the scene behind it in view; an object tilting in the
   grip moves a part toward the camera about as much (a tenth of its pixels
@@ -97,6 +99,9 @@ class DepthWatch(PickCues):
     settled: int = 0  # samples in a row the object sat still between the fingers (before it first counted as held)
     lifted: bool = False
     placed: bool = False
+    scene_last: Optional[float] = None  # the wrist view's scene depth at this sample and the one before
+    prev_scene: Optional[float] = None
+    rode: bool = False  # the object sat still between the fingers while the scene beyond moved
     last_wrist: Optional["np.ndarray"] = None
     wrist_moved: bool = False
     evidence: dict[str, Any] = field(default_factory=dict)
@@ -201,8 +206,10 @@ class DepthWatch(PickCues):
         arrived, left, shift, moving = self._places(frames)
         timely = self.prev_t is not None and t is not None and t - self.prev_t <= s.rate_window_s
         n_obj, away, toward, scene, depth = 0, 0.0, 0.0, 0.0, 0.0
+        self.prev_scene = self.scene_last
         if grip is not None:
             region, obj, scene = grip
+            self.scene_last = scene
             n_obj = int(obj.sum())
             depth = float(np.median(region[obj])) if n_obj else 0.0
             if self.prev_box is not None and self.prev_obj is not None and self.prev_box.shape == region.shape:
@@ -221,9 +228,14 @@ class DepthWatch(PickCues):
         steady = held and timely and abs(away) < s.still_m and toward < s.still_m
         self.settled = self.settled + 1 if steady else 0 if not self.peak else self.settled
         held = held and (self.peak > 0 or self.settled >= 2)
+        # Lifted once it also rode along while the scene beyond moved: one the open fingers hover over (a
+        # pillbox in its tray before the grasp) stays put only while the arm does, with the tray floor far
+        # beyond it; a held one keeps its depth as the scene recedes.
+        if held and steady and self.prev_scene is not None and abs(scene - self.prev_scene) >= s.ride_m:
+            self.rode = True
         if held:
             self.peak = max(self.peak, n_obj)
-            self.lifted = self.lifted or scene - depth >= s.lift_m
+            self.lifted = self.lifted or (self.rode and scene - depth >= s.lift_m)
         in_target = arrived >= s.arrive_cm2
         # A tilt moves part of the object toward the camera about as much as the rest away (on the tuning
         # recordings a tenth moved at least 1.1x as far toward); a slip moves it mostly away (the fingers

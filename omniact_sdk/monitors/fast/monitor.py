@@ -49,6 +49,9 @@ class FastMonitorSettings(BaseModel):
     grip_held_frac: float = Field(default=0.3, gt=0, lt=1, description="share of the gripper region the object "
                                                                        "must fill to count as held")
     lift_m: float = Field(default=0.1, gt=0, description="scene this far beyond the held object: lifted")
+    ride_m: float = Field(default=0.005, gt=0, description="the wrist view's scene moved this much between two "
+                                                           "samples while the object between the fingers stayed: "
+                                                           "it rides with the gripper (held)")
     slip_m: float = Field(default=0.005, gt=0, description="the held object's pixels moved this much farther from "
                                                            "the wrist camera (median) since the previous sample: "
                                                            "slipping or removed")

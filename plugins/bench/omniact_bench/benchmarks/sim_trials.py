@@ -179,6 +179,21 @@ class _GripTruth:
         self._thread.join(1.0)
 
 
+#: Fingers this close with nothing between them closed on nothing (a grasp that missed).
+_CLOSED_M = 0.005
+
+
+def _failed_by_itself(truth: "_GripTruth", end: Any, obj: str, target: str, halted: Optional[float]) -> bool:
+    """The oracle's word on a halt: the pick had already failed by itself. Either the object left the
+    fingers before the halt (held, let go), or the fingers had closed on nothing; and it is neither in
+    hand at the end nor in the target. Then halting the run was right."""
+    if halted is None or end.gripper is None or end.gripper.holding == obj:
+        return False
+    if obj in end.objects and end.location(obj) == target:
+        return False
+    return truth.lost_before(halted) or end.gripper.width < _CLOSED_M
+
+
 def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, rate_hz: float,
                    monitor_factory: Any, camera_devices: Any = None, depth: Sequence[str] = ()) -> dict[str, Any]:
     """One trial run live through the executor in real time (sim time follows
@@ -239,9 +254,6 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
                 "verdict_to_halt_ms": (halted_wall - detected_wall) * 1000 if detected_wall and halted_wall else None,
                 "preemption_ms": latency, "checks": (out.result.data.get("monitor") or {}).get("checks"),
                 "check_ms_median": (out.result.data.get("monitor") or {}).get("check_ms_median"),
-                # The oracle's word on a halt: had the object already left the gripper before it (held, let go
-                # before the halt, not in hand at the end, not in the target)? Then the run had failed by
-                # itself and halting it was right.
                 "held_once": truth.held_once, "released_sim": truth.released_at,
                 # What physics takes before the fingers lose the object, and the halt after (negative: before).
                 "onset_to_release_ms": (truth.released_at - onset) * 1000
@@ -249,9 +261,8 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
                 "release_to_halt_ms": (halted - truth.released_at) * 1000
                 if halted is not None and truth.released_at is not None else None,
                 "final_location": end.location(obj) if obj in end.objects else None,
-                "lost_by_itself": truth.lost_before(halted) and not (end.gripper is not None
-                                                                     and end.gripper.holding == obj)
-                and (end.location(obj) if obj in end.objects else None) != trial.target}
+                "gripper_width_at_end": end.gripper.width if end.gripper is not None else None,
+                "lost_by_itself": _failed_by_itself(truth, end, obj, trial.target, halted)}
     finally:
         for d in devices.values():
             d.shutdown()
