@@ -15,7 +15,10 @@ FILLER_PHRASES: tuple[tuple[str, ...], ...] = tuple(tuple(p.split()) for p in (
     "when you have a moment", "when you get a sec", "when you get a second", "when you can", "for me", "for us",
     "real quick", "would you be so kind as to", "be so kind as to", "do me a favour and", "do me a favor and",
     "i was wondering if you could", "i wonder if you could", "before anything else", "first of all",
-    "first things first"))
+    "first things first",
+    # Degree words of a relative request ("a touch brighter"): the comparative says it all.
+    "just a touch", "a touch", "a tad", "a smidge", "a smidgen", "a notch", "a hair", "a wee bit", "a little bit",
+    "ever so slightly", "slightly", "somewhat"))
 
 
 #: People a request is for or about ("grandma's pills", "for grandpa"): not things to act on.
@@ -70,9 +73,9 @@ ENUM_WORDS: dict[str, tuple[str, ...]] = {
             "shut"),
     "toggle": ("toggle", "flip"),
     "brighten": ("brighten", "brighter", "turn up", "raise", "increase", "more light", "lighter", "bump up",
-                 "crank up", "up"),
+                 "crank up", "bring up", "bring it up", "up"),
     "dim": ("dim", "dimmer", "darker", "turn down", "lower", "decrease", "reduce", "less bright", "tone down",
-            "down"),
+            "bring down", "bring it down", "take it down", "knock it down", "down"),
     "cool": ("cool", "cooling", "cooler", "chill", "colder", "cold air"),
     "heat": ("heat", "heating", "heater", "warm", "warmer", "warm up", "hotter"),
     "auto": ("auto", "automatic", "automatically"),

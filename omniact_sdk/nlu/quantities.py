@@ -14,6 +14,7 @@ _UNITS = {
 _TENS = {"twenty": 20, "thirty": 30, "forty": 40, "fourty": 40, "fifty": 50, "sixty": 60, "seventy": 70,
          "eighty": 80, "ninety": 90}
 _PERCENT = ("%", "percent", "pct", "per")
+_SHARE_COUNTS = {"a": 1, "one": 1, "two": 2, "three": 3}
 _DEGREES = ("degrees", "degree", "°", "deg", "celsius", "centigrade", "c")
 
 
@@ -37,6 +38,13 @@ def _number_at(toks: Sequence[str], i: int) -> Optional[tuple[float, int]]:
         pass
     if t == "full" and i > 0 and toks[i - 1] in ("on", "at", "to"):  # "put the light on full"
         return 100.0, i + 1
+    # "about a quarter", "three quarters", "a third": shares of the whole, in percent.
+    if t in ("quarter", "quarters", "third", "thirds") and i > 0 and toks[i - 1] in _SHARE_COUNTS:
+        part = 25.0 if t.startswith("quarter") else 100 / 3
+        return round(part * _SHARE_COUNTS[toks[i - 1]]), i + 1
+    if t in ("a", "one", "two", "three") and i + 1 < len(toks) and toks[i + 1] in ("quarter", "quarters", "third",
+                                                                                  "thirds"):
+        return None  # counted with the share word that follows
     if t == "half" and (i == 0 or toks[i - 1] in ("to", "at", "a", "by", "half", "about")):
         return 50.0, i + 1 if i + 1 >= len(toks) or toks[i + 1] != "way" else i + 2
     if t not in _UNITS and t not in _TENS and t != "hundred":
@@ -77,7 +85,7 @@ def find_quantities(toks: Sequence[str]) -> list[Quantity]:
             j += 1
             if j < len(toks) and toks[j] in ("celsius", "c", "centigrade"):
                 j += 1
-        elif toks[i] in ("half", "full"):
+        elif toks[i] in ("half", "full", "quarter", "quarters", "third", "thirds"):
             unit = "%"
         out.append(Quantity(value, unit, i, j))
         i = j

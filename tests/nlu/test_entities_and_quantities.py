@@ -66,3 +66,16 @@ def test_quantities(text: str, value: float, unit: str) -> None:
 
 def test_one_as_a_pronoun_is_no_number() -> None:
     assert find_quantities(tokens("the blue one")) == []
+
+
+def test_shares_of_the_whole_are_percent() -> None:
+    from omniact_sdk.nlu.entities import tokens
+    from omniact_sdk.nlu.quantities import find_quantities
+
+    def values(text: str) -> list[tuple[float, str]]:
+        return [(q.value, q.unit) for q in find_quantities(tokens(text))]
+
+    assert values("down to about a quarter") == [(25, "%")]
+    assert values("three quarters brightness") == [(75, "%")]
+    assert values("a third of the way") == [(33, "%")]
+    assert values("the third option") == []  # an ordinal, not a share

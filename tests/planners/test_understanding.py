@@ -173,3 +173,59 @@ def test_a_date_without_a_year_is_not_guessed() -> None:
     assert _calendar_dates(["my", "calendar", "for", "14", "march"]) == []
     assert [d for d, _ in _calendar_dates(["march", "14", "2026"])] == ["2026-03-14"]
     assert _calendar_dates(["may", "i", "come"]) == []
+
+
+@pytest.mark.parametrize("request_text, expected", [
+    # A remark that tells a story around the request is context, not a clause to ask about.
+    ("take milk off the list, I bought some this morning", [("shopping_list", {"action": "remove", "item": "milk"})]),
+    ("the fan on the air conditioner is really loud, can you turn it down to low",
+     [("control_air_conditioner", {"fan_speed": "low"})]),
+    # "then" is the speaker's own step boundary: two calls, not one.
+    ("put the living room light on, then dim it by twenty",
+     [("control_light", {"action": "on", "device": "living room light"}),
+      ("control_light", {"action": "dim", "device": "living room light", "brightness": 20})]),
+    # Another operation said of another thing keeps its own settings.
+    ("living room light on at eighty and the entrance light off",
+     [("control_light", {"action": "on", "device": "living room light", "brightness": 80}),
+      ("control_light", {"action": "off", "device": "entrance light"})]),
+    # A quoted title is the value; shares of the whole are levels; degree words are chatter.
+    ("play 'Here Comes the Sun'", [("play_audio", {"action": "play", "track": "here comes the sun"})]),
+    ("my reading lamp's way too harsh, bring it down to about a quarter",
+     [("control_light", {"device": "reading desk light", "action": "on", "brightness": 25})]),
+    ("make the living room light a touch brighter", [("control_light", {"device": "living room light",
+                                                                         "action": "brighten"})]),
+])
+def test_remarks_steps_quotes_and_shares(planner: IntentPlanner, registry: Any, request_text: str,
+                                         expected: list[tuple[str, dict[str, Any]]]) -> None:
+    calls, question = _plan(planner, registry, request_text)
+    assert question is None, question
+    assert [(a, {k: v for k, v in p.items() if k in e}) for (a, p), (_, e) in zip(calls, expected)] == expected
+    assert len(calls) == len(expected)
+
+
+@pytest.mark.parametrize("request_text", [
+    "can you turn the kettle off at the plug",  # no plug or switch in this home: no "only one" to switch
+    "switch on the coffee machine",
+    "take the book on your tray up to my bedroom",  # a place the home does not have
+    "play Moonlight Sonata at volume 35",  # an unplaced name is asked about, not dropped
+])
+def test_what_cannot_be_done_here_is_asked_not_guessed(planner: IntentPlanner, registry: Any,
+                                                       request_text: str) -> None:
+    calls, question = _plan(planner, registry, request_text)
+    assert calls == [] and question
+
+
+def test_a_question_is_not_joined_into_an_action(planner: IntentPlanner, registry: Any) -> None:
+    calls, _ = _plan(planner, registry, "my water bottle, is it on the table?")
+    assert calls and all(a == "get_observation" for a, _ in calls)
+
+
+def test_narrative_clauses_are_statements() -> None:
+    from omniact_sdk.planners.intent.understand import is_statement
+
+    for said in ("my son lives in sydney", "so my daughter called this morning", "I keep forgetting things",
+                 "ok so the game starts at eight", "young man", "I bought some this morning"):
+        assert is_statement(said), said
+    for asked in ("turn the living room lights off", "my desk lights off", "I want the light on", "we need milk",
+                  "I was wondering if you could play rain", "the red lamp on", "I forgot to turn off the light"):
+        assert not is_statement(asked), asked

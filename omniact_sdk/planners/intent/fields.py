@@ -104,11 +104,13 @@ def resolve_vocabulary(vocabulary: tuple[str, ...], world: "Mapping[str, Any]") 
 
 def excluded_names(vocabulary: tuple[str, ...], world: "Mapping[str, Any]") -> dict[str, set[str]]:
     """For each general key of ``"specific|general"`` items: the names (lower case)
-    a sibling of the specific key classifies, which the general key must not offer."""
+    a sibling of the specific key classifies, which the general key must not offer.
+    With no specific list at all ("switch_devices" where no plug was discovered), every
+    name a sibling classifies is excluded: a switch is never offered the air conditioner."""
     out: dict[str, set[str]] = {}
     for item in vocabulary:
         options = [k.strip() for k in item.split("|") if k.strip()]
-        if len(options) < 2 or not world.get(options[0]) or "_" not in options[0]:
+        if len(options) < 2 or "_" not in options[0]:
             continue
         suffix = options[0].split("_", 1)[1]
         siblings = [k for k in world if k.endswith("_" + suffix) and k != options[0]]

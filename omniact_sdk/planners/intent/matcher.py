@@ -122,6 +122,8 @@ class IntentMatcher:
         for skill in registry:
             specs = skill_fields(skill)
             self.fields[skill.name] = specs
+            if not self._has_devices(specs):
+                continue  # a plug's templates with no plug here would switch "the only one", which is none
             data = []
             for raw in skill.sentences:
                 sentence, fixed = split_fixed(raw)
@@ -157,6 +159,15 @@ class IntentMatcher:
         for problem in self.problems:
             log.warning("intent planner: %s", problem)
         return intents_cls.from_dict({"language": "en", "intents": good})
+
+    def _has_devices(self, specs: dict[str, FieldSpec]) -> bool:
+        """A skill with a ``device`` name slot has at least one device of its kind in this world."""
+        spec = specs.get("device")
+        if spec is None or spec.kind != "text" or not spec.vocabulary:
+            return True
+        excluded = excluded_names(tuple(spec.vocabulary), self.world)
+        return any(names_of(e) and names_of(e)[0].lower() not in excluded.get(key, ())
+                   for key in resolve_vocabulary(tuple(spec.vocabulary), self.world) for e in self.world.get(key, []))
 
     # -- slot lists --------------------------------------------------------
     def _rewrite_slots(self, skill: str, sentence: str, specs: dict[str, FieldSpec]) -> str:

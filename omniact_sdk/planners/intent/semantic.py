@@ -393,13 +393,26 @@ class SemanticParser:
         self.excluded = {name: {n: excluded_names(f.vocabulary, self.world) for n, f in fs.items()}
                          for name, fs in self.fields.items()}
         self.located = _pairs(self.world.get("located", []))
+        # A skill for a kind of device this deployment has none of ("control_switch" with no plug) cannot
+        # act: "the only one" it would default to does not exist.
+        self.unavailable = {name for name, fs in self.fields.items()
+                            if any(n == "device" and f.vocabulary and not self._candidates(name, n) for n, f in fs.items())}
         #: Values standing instructions give a call (skill, slots so far) -> {slot: value}; set per request.
         self.standing: Optional[Any] = None
         self._possessors: frozenset[str] = frozenset()  # of the clause being parsed
+        self._quotes: list[list[str]] = []  # its quoted spans, as tokens
         self._vocab_words: Optional[set[str]] = None
         self._by_length: dict[int, list[str]] = {}
         self.options = {k: [o.strip() for o in v.split(";") if o.strip()]
                         for k, v in _pairs(self.world.get("options", [])).items()}
+
+    def _candidates(self, skill: str, slot: str) -> list[str]:
+        """The names the world offers a name slot (its lists, less what a sibling list classifies)."""
+        names: list[str] = []
+        for key in self.vocab[skill][slot]:
+            excluded = self.excluded[skill][slot].get(key, set())
+            names.extend(e for e in self.world.get(key, []) if not {n.strip().lower() for n in str(e).split("|")} & excluded)
+        return names
 
     def drive_skill(self) -> Optional[tuple["Skill", str]]:
         """The skill that moves the robot to a named place, and its place parameter."""
@@ -449,6 +462,8 @@ class SemanticParser:
         text = _REASON_CLAUSE.sub("", text)
         # Whose a thing is ("grandma's pills") is no thing to act on; a person as the subject is.
         self._possessors = frozenset(re.findall(r"(\w+)['’]s\b", text.lower()))
+        # A quoted span is a literal value ("play 'Here Comes the Sun'"): the free text, said outright.
+        self._quotes = [q for q in (tokens(m) for m in _QUOTED.findall(text)) if q]
         toks = self._of_phrases(self.linker.numbered(self._comparatives(self._spell(
             [t for t in drop_filler_phrases(tokens(text)) if t not in FILLERS]))))
         if not any(t.isalnum() for t in toks):
@@ -482,6 +497,8 @@ class SemanticParser:
                 break
             if question and not _reads_only(cand.skill):
                 continue  # "is the light on?" asks; it does not switch anything
+            if cand.skill.name in self.unavailable:
+                continue
             attempt = self._fill(cand, toks, mentions, quantities, last_objects, previous=previous)
             if not attempt.problem:
                 if question or reading is None and not _reads_only(cand.skill):
@@ -645,8 +662,13 @@ class SemanticParser:
         self._fill_options(specs, toks, quantities, f)
         self._fill_numbers(skill.name, specs, toks, quantities, f)
         if inherit is not None and inherit.matches:
-            for slot, value in inherit.matches[-1].slots.items():
-                if slot not in f.slots and slot in specs:
+            before = inherit.matches[-1].slots
+            # "light on at eighty and the entrance light off": a clause that says another operation
+            # takes the names it leaves open, not the settings of the one before.
+            changed = any(k in before and str(before[k]) != str(v) for k, v in f.slots.items()
+                          if specs.get(k) is not None and not specs[k].vocabulary)
+            for slot, value in before.items():
+                if slot not in f.slots and slot in specs and not (changed and not specs[slot].vocabulary):
                     f.slots[slot] = value
                     f.said[slot] = str(value)
         self._fill_time(specs, toks, f)
@@ -677,7 +699,8 @@ class SemanticParser:
             and not self._beside_the_point(toks, i)
             and not _is_number_word(t) and not (info and t in INFO_VERBS)
             and not (t in MOMENT_WORDS and not self._takes_times(skill))))]
-        leftover = self._forgivable(leftover, toks, mentions, quantities, cue, cand.score)
+        if not self._names_a_value(leftover, toks, specs, f):
+            leftover = self._forgivable(leftover, toks, mentions, quantities, cue, cand.score)
         if leftover and not f.problem:
             words = " ".join(toks[i] for i in leftover)
             f.problem = f"unexplained: {words}"
@@ -731,6 +754,20 @@ class SemanticParser:
                 if j >= 0 and toks[j] in ("on", "in", "onto", "from"):
                     f.used |= span | set(range(j, m.start))
 
+    @staticmethod
+    def _names_a_value(leftover: list[int], toks: list[str], specs: Mapping[str, FieldSpec], f: _Fill) -> bool:
+        """Two or more content words in a row left over while a free-text slot is open ("play
+        *moonlight sonata* at 35"): a name the parser could not place, not chatter to drop."""
+        if not any(n in OPEN_TEXT and s.kind == "text" and not s.vocabulary and n not in f.slots
+                   for n, s in specs.items()):
+            return False
+        run = 0
+        for a, b in zip(leftover, leftover[1:]):
+            run = run + 1 if b == a + 1 and toks[a] not in STOPWORDS and toks[b] not in STOPWORDS else 0
+            if run:
+                return True
+        return False
+
     def _forgivable(self, leftover: list[int], toks: list[str], mentions: list[Mention],
                     quantities: list[Quantity], cue: set[str], score: float) -> list[int]:
         """Stray words in a clearly understood clause ("... when you get a *sec*",
@@ -751,7 +788,10 @@ class SemanticParser:
             while nxt < len(toks) and toks[nxt] in DETERMINERS:
                 nxt += 1
             modifies = nxt in starts or (nxt < len(toks) and toks[nxt] in cue and toks[nxt] not in STOPWORDS)
-            modifies = modifies or toks[i - 1] in ("to", "at", "into", "onto", "on", "in")  # "the fan to *turbo*"
+            k = i - 1  # "the fan to *turbo*", "up to my *bedroom*": what a preposition introduces is a value
+            while k > 0 and toks[k] in DETERMINERS:
+                k -= 1
+            modifies = modifies or toks[k] in ("to", "at", "into", "onto", "on", "in")
             # The head of a noun phrase: after a determiner or a preposition (with its determiner).
             j = i - 1
             while j >= 0 and toks[j] in DETERMINERS:
@@ -863,8 +903,11 @@ class SemanticParser:
             if not isinstance(rule, dict) or f.slots.get(name) not in rule:
                 continue
             for q in quantities:
-                before = toks[q.start - 1] if q.start > 0 else ""
-                if before in ("to", "at", "on") or (q.start > 1 and toks[q.start - 2] in ("to", "at")):
+                j = q.start - 1  # "to *about a* quarter", "at *like* 40": past the hedges to the preposition
+                while j > 0 and toks[j] in _HEDGES:
+                    j -= 1
+                before = toks[j] if j >= 0 else ""
+                if before in ("to", "at", "on") or (j > 0 and toks[j - 1] in ("to", "at")):
                     f.slots[name] = rule[f.slots[name]]
                     break
 
@@ -1126,8 +1169,17 @@ class SemanticParser:
             return idx
 
         known = self.index.known_words.get(skill, set())
+        quoted = self._quoted_span(toks, content)
         for spec in sorted(free, key=lambda s: (s.name not in OPEN_TEXT, 0 if s.name in FREE_TEXT_MARKERS else 1)):
             span: list[int] = []
+            if quoted and spec.name in OPEN_TEXT:
+                span, quoted = quoted, []
+                lo, hi = span[0], span[-1]
+                f.slots[spec.name] = f.said[spec.name] = " ".join(toks[lo:hi + 1])
+                f.wild.append(spec.name)
+                f.used.update(range(lo, hi + 1))
+                content = [i for i in content if i < lo or i > hi]
+                continue
             pattern = _properties(self.registry.get(skill)).get(spec.name, {}).get("pattern")
             if pattern and " " not in pattern and "\\s" not in pattern:
                 # A code ("JD014600003828172"): one token that fits the schema's pattern and has a digit.
@@ -1185,6 +1237,15 @@ class SemanticParser:
             f.slots[open_places[0]] = place
             f.said[open_places[0]] = "there"
             f.used.add(toks.index("there"))
+
+    def _quoted_span(self, toks: list[str], content: list[int]) -> list[int]:
+        """The positions of the clause's first quoted span, when no other slot took its words."""
+        for quote in self._quotes:
+            pos = _phrase_at(toks, quote)
+            span = list(range(pos, pos + len(quote))) if pos >= 0 else []
+            if span and all(i in content for i in span):
+                return span
+        return []
 
     def _introduced(self, skill: str, name: str, toks: list[str], start: int) -> bool:
         own = cue_only(self.index, skill) | set(self.index.markers(skill, name)) | INFO_VERBS
@@ -1374,6 +1435,14 @@ def _fuzz(a: str, b: str) -> float:
         import difflib
 
         return 100.0 * difflib.SequenceMatcher(None, a, b).ratio()
+
+
+#: Words between a preposition and a number that only hedge it ("to about 40", "at like a quarter").
+_HEDGES = frozenset("a an about around roughly approximately like maybe say just only exactly".split())
+
+#: A span in quotes: after the start, a space or a bracket, before the end, a space or punctuation
+#: (so the apostrophes of "don't" and "Sam's" quote nothing).
+_QUOTED = re.compile(r"(?:^|(?<=[\s(]))'([^']{2,80}?)'(?=$|[\s,.!?;:)])")
 
 
 def _quoted(text: str) -> list[str]:

@@ -24,7 +24,8 @@ def normalize(text: str, *, keep_commas: bool = False) -> str:
     Commas and periods inside numbers survive ("2.5"); ``%``, ``°``, hyphens
     and apostrophes are kept because templates may spell them.
     """
-    t = text.replace("’", "'").replace("‘", "'").lower()
+    # Double quotes become single ones: a quoted title or message keeps its marks for the parser.
+    t = re.sub(r'["“”]', "'", text.replace("’", "'").replace("‘", "'")).lower()
     if keep_commas:  # sentence ends separate clauses like commas do
         t = re.sub(r"[!?;]|(?<!\d)[.](?!\d)|[.]$", ",", t)
     t = _PUNCT.sub(" ", t)

@@ -37,10 +37,44 @@ _INTERJECTION = re.compile(r"^(?:(?:phew|whew|ugh|hmm+|wow|ah+|oh|oops|gosh|jeez
                            r"honestly|well)\b[\s,!.]*)+")
 
 
+#: Words that open a clause without being its content ("so", "ok so", "by the way").
+_DISCOURSE = re.compile(r"^(?:(?:so|ok|okay|well|oh|and|but|anyway|anyhow|look|listen|honestly|btw|by the way|"
+                        r"um+|uh+|right|alright|see|now|also|plus|you know)\b[\s,!.]*)+")
+#: A narrative clause: a subject, then a finite verb that is no request ("my son lives in Sydney",
+#: "so my daughter called this morning", "I keep forgetting things", "the game starts at eight").
+# A verb in the past: regular ("called", "turned"; not "need", "bed", "red") or one of the common irregular ones
+# that cannot be read as an imperative ("put", "set", "let" can).
+_ED = (r"(?:\w{3,}[^e\W]ed|bought|brought|took|made|found|lost|forgot|gave|ran|sat|slept|spent|thought|told|wrote|"
+       r"ate|drank|fell|broke|paid|sent|met|heard|saw|came|went|got|left|said|kept|felt|knew|began|became|caught|"
+       r"chose|drove|flew|grew|held|lent|meant|rode|rang|sold|stood|taught|threw|woke|wore|won|did|had)")
+_PAST_OR_AUX = (r"(?:" + _ED + r"|was|were|is|are|has|have|had|does|did|doesn't|didn't|isn't|aren't|wasn't|"
+                r"weren't|won't|will|would(?! you)|can't|couldn't|should|got|gets|came|comes|went|goes|left|said|"
+                r"says|told|tells|lives|works|starts|keeps|thinks|likes|loves|hates|seems|looks|feels|knows|wants|"
+                r"needs)")
+_NARRATIVE = re.compile(
+    r"^(?:(?:my|our|his|her|their) (?:\w+ ){0,2}?\w+'s (?:way|too|so|really|very|a bit|kind of|pretty|super|"
+    r"far|not|still|already|gone|broken|dead)\b"  # "my reading lamp's way too harsh"
+    r"|(?:my|our|his|her|their) (?:\w+ ){0,2}?" + _PAST_OR_AUX +
+    r"|(?:he|she|they|it|this|that|someone|somebody) " + _PAST_OR_AUX +
+    r"|the (?:\w+ ){1,5}?(?:is|are|isn't|aren't|keeps|seems|looks|sounds|feels) "  # "the fan on the AC is loud"
+    r"|the (?:\w+ ){0,2}?(?:" + _ED + r"|was|were|has|had|did|didn't|wasn't|weren't|starts|begins|ends|opens|"
+    r"closes)"
+    r"|(?:i|we) (?!(?:was|am|were) (?:wondering|hoping)|(?:think|thought|guess) (?:you|u) (?:could|can))"
+    r"(?:(?:always|never|usually|often|sometimes|really|still|just|also) )?"
+    r"(?:keep|kept|think|thought|guess|feel|felt|remember|love|hate|prefer|know|knew|had|was|were|am|live|work|"
+    r"went|got|came|left|said|told|saw|heard|don't (?!want|need)|didn't|can't remember|" + _ED +
+    r"\b(?! to\b)))\b")
+#: Addressing someone, and nothing else ("young man", "my dear").
+_ADDRESS = re.compile(r"^(?:young man|young lady|(?:my )?dear|darling|sweetie|sweetheart|mate|pal|buddy|"
+                      r"my friend|sir|ma'am|madam|love)$")
+
+
 def is_statement(text: str) -> bool:
     """A remark about the situation ("ugh, the light's way too harsh"), not a request."""
     t = text.strip(" -–—").lower()
-    return bool(_STATEMENT.match(t) or _STATEMENT.match(_INTERJECTION.sub("", t)))
+    bare = _DISCOURSE.sub("", _INTERJECTION.sub("", t)).strip(" ,.!?")
+    return bool(_STATEMENT.match(t) or _STATEMENT.match(_INTERJECTION.sub("", t)) or _STATEMENT.match(bare)
+                or _NARRATIVE.match(bare) or _ADDRESS.match(bare))
 
 
 _FIRST_OF_ALL = re.compile(r"^\s*(?:before anything else|first of all|first things first|first off)\s*,?\s*", re.I)
@@ -298,6 +332,10 @@ def _parse_run(run: Sequence[Atom], matcher: IntentMatcher, semantic: SemanticPa
             parse = semantic.parse(text, previous=prev, last_objects=objs)
             if parse is not None and not parse.problem:
                 spans_text = any(m.wildcards for m in parse.matches)
+                if width > 1 and not spans_text and _loses_a_call(run[i:i + width], parse, semantic, prev, objs):
+                    continue  # "put the light on, then dim it by twenty" is two calls, not one dim
+                if width > 1 and _asks_into_act(run[i + 1:i + width], parse):
+                    continue  # "my water bottle, is it on the table?" asks; it moves nothing
                 cost = 1.0 + (1.5 if spans_text else 0.1) * (width - 1)
                 for m in parse.matches:
                     m.text = text
@@ -313,6 +351,41 @@ def _parse_run(run: Sequence[Atom], matcher: IntentMatcher, semantic: SemanticPa
             if cost0 + cost < best[i + width][0]:
                 best[i + width] = (cost0 + cost, done + [step], nprev, nobjs)
     return best[n][1]
+
+
+def _asks_into_act(later: Sequence[Atom], joined: ClauseParse) -> bool:
+    """A question after the first atom ("..., is it on the table?") joined into a reading that acts."""
+    from .semantic import QUESTION_OPENERS
+
+    asks = any(tokens(a.text)[:1] and tokens(a.text)[0] in QUESTION_OPENERS for a in later)
+    return asks and any(m.skill is not None and _acts(m.skill) for m in joined.matches)
+
+
+_SEQUENCE = frozenset({"then", "and then", "after that", "and after that", "afterwards", "finally", "and finally"})
+
+
+def _loses_a_call(atoms: Sequence[Atom], joined: ClauseParse, semantic: SemanticParser,
+                  previous: Optional[ClauseParse], last_objects: list[str]) -> bool:
+    """Joined across "then" (the speaker's own step boundary), yet each atom read on its own
+    (pronouns referring back along the way) is a clean call, and together they say more calls,
+    or other values of the same call, than the joined reading keeps."""
+    if not any(a.connector in _SEQUENCE for a in atoms[1:]):
+        return False
+    calls: list[ClauseMatch] = []
+    prev, objs = previous, list(last_objects)
+    for atom in atoms:
+        parse = semantic.parse(join_atoms([atom]), previous=prev, last_objects=objs)
+        if parse is None or parse.problem or any(m.wildcards for m in parse.matches):
+            return False
+        calls.extend(parse.matches)
+        prev, objs = parse, _objects_of(parse.matches) or objs
+    if len(calls) <= len(joined.matches):
+        return False
+    # Distinct calls only: "the pillbox, the bottle" read one by one are one move each, as joined.
+    said = {(m.skill.name if m.skill else "", tuple(sorted((k, str(v)) for k, v in m.slots.items()))) for m in calls}
+    kept = {(m.skill.name if m.skill else "", tuple(sorted((k, str(v)) for k, v in m.slots.items())))
+            for m in joined.matches}
+    return len(said - kept) > 0 and len(said) > len(kept)
 
 
 def _objects_of(matches: Sequence[ClauseMatch]) -> list[str]:
