@@ -194,6 +194,10 @@ def test_a_date_without_a_year_is_not_guessed() -> None:
      [("control_light", {"device": "reading desk light", "action": "on", "brightness": 25})]),
     ("make the living room light a touch brighter", [("control_light", {"device": "living room light",
                                                                          "action": "brighten"})]),
+    # Texting: a 2 between words is "to".
+    ("go 2 the livng room", [("navigate_to", {"target_location": "living room"})]),
+    ("we've got people coming over on Saturday and I always forget half of it, what's on the dinner party "
+     "checklist", [("get_checklist", {"name": "dinner party"})]),
 ])
 def test_remarks_steps_quotes_and_shares(planner: IntentPlanner, registry: Any, request_text: str,
                                          expected: list[tuple[str, dict[str, Any]]]) -> None:
@@ -208,6 +212,7 @@ def test_remarks_steps_quotes_and_shares(planner: IntentPlanner, registry: Any, 
     "switch on the coffee machine",
     "take the book on your tray up to my bedroom",  # a place the home does not have
     "play Moonlight Sonata at volume 35",  # an unplaced name is asked about, not dropped
+    "my son lives in Sydney, could you tell me what time it is there",  # "there" with no place said: ask where
 ])
 def test_what_cannot_be_done_here_is_asked_not_guessed(planner: IntentPlanner, registry: Any,
                                                        request_text: str) -> None:

@@ -276,7 +276,8 @@ class IntentMatcher:
 
     def capabilities(self) -> str:
         """A short list of what the templates cover, for questions."""
-        labels = [s.name.replace("_", " ") for s in self.registry if s.sentences]
+        labels = [s.name.replace("_", " ") for s in self.registry
+                  if s.sentences and self._has_devices(self.fields.get(s.name, {}))]
         return ", ".join(labels) if labels else "nothing (no skill has sentence templates)"
 
     # -- segmentation ------------------------------------------------------

@@ -589,9 +589,13 @@ class SemanticParser:
         vocab = self._vocabulary()
         english = getattr(self.encoder, "words", lambda: frozenset())()
         out = []
-        for t in toks:
+        for k, t in enumerate(toks):
             if t in TEXTING:
                 out.extend(TEXTING[t].split())
+                continue
+            if t in ("2", "4") and 0 < k < len(toks) - 1 and toks[k - 1].isalpha() and \
+                    toks[k - 1] not in _NUMBER_LEADS and toks[k + 1] in DETERMINERS:
+                out.append("to" if t == "2" else "for")  # "go 2 the entrance": a word between words, no number
                 continue
             if t in vocab or t in english or len(t) < 4 or not t.isalpha() or _stem(t) in vocab:
                 out.append(t)  # a word, only not one the skills use: leave it (and maybe ask)
@@ -1229,10 +1233,19 @@ class SemanticParser:
                     previous: Optional[ClauseParse]) -> None:
         """ "What's the time in Shanghai, and the weather *there*?": the place the clause
         before named fills this clause's place."""
-        if previous is None or "there" not in toks or toks.index("there") in f.used:
+        if "there" not in toks or toks.index("there") in f.used:
             return
-        place = next((str(m.slots[k]) for m in previous.matches for k in PLACE_SLOTS if m.slots.get(k)), "")
+        place = "" if previous is None else next(
+            (str(m.slots[k]) for m in previous.matches for k in PLACE_SLOTS if m.slots.get(k)), "")
         open_places = [n for n in specs if n in PLACE_SLOTS and n not in f.slots]
+        at = toks.index("there")
+        be = ("is", "are", "was", "were")
+        existential = (at + 1 < len(toks) and toks[at + 1] in be + ("a", "an", "any", "some", "anything")) or (
+            at > 0 and toks[at - 1] in be and (at == 1 or toks[at - 2] in QUESTION_OPENERS))  # "is there a ..."
+        if not place and open_places and not existential:
+            # "what time is it there" with no place said before: ask where, do not answer for here.
+            f.problem = f.problem or f"missing: {open_places[0]}"
+            return
         if place and open_places:
             f.slots[open_places[0]] = place
             f.said[open_places[0]] = "there"
@@ -1398,6 +1411,8 @@ def _locative(toks: Sequence[str], start: int) -> bool:
 
 #: Request verbs any lookup can take ("check the news", "pull up my calendar").
 INFO_VERBS = frozenset("check show give tell read find fetch pull bring display open see get list".split())
+#: Words after which "2" or "4" stays a number ("at 2 the ..." is rare; "set it to 2" keeps it).
+_NUMBER_LEADS = frozenset("to at by than of about around volume brightness number option level is was".split())
 #: Texting shorthand and the commonest typos that fuzzy matching cannot catch (too short).
 TEXTING = {"u": "you", "ur": "your", "teh": "the", "pls": "please", "plz": "please", "tmrw": "tomorrow",
            "tmr": "tomorrow", "2moro": "tomorrow", "tmoro": "tomorrow", "thx": "thanks", "lite": "light",

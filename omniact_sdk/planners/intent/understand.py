@@ -59,11 +59,14 @@ _NARRATIVE = re.compile(
     r"|the (?:\w+ ){1,5}?(?:is|are|isn't|aren't|keeps|seems|looks|sounds|feels) "  # "the fan on the AC is loud"
     r"|the (?:\w+ ){0,2}?(?:" + _ED + r"|was|were|has|had|did|didn't|wasn't|weren't|starts|begins|ends|opens|"
     r"closes)"
-    r"|(?:i|we) (?!(?:was|am|were) (?:wondering|hoping)|(?:think|thought|guess) (?:you|u) (?:could|can))"
-    r"(?:(?:always|never|usually|often|sometimes|really|still|just|also) )?"
-    r"(?:keep|kept|think|thought|guess|feel|felt|remember|love|hate|prefer|know|knew|had|was|were|am|live|work|"
-    r"went|got|came|left|said|told|saw|heard|don't (?!want|need)|didn't|can't remember|" + _ED +
-    r"\b(?! to\b)))\b")
+    # "I" or "we" and any verb that does not ask for something ("I always forget half of it", "we can
+    # never remember"): a request says want, need, would like, wonder, hope, or starts with the verb.
+    r"|(?:i|we) (?:(?:always|never|usually|often|sometimes|really|still|just|also|can|could|do|did|will|"
+    r"can never|could never|don't|didn't) )?"
+    r"(?!want|need|would|'d|wish|wonder|hope|must|should|ought|could|might|may|have to|has to|gotta|wanna|"
+    r"can't see|cannot see|forgot to|"
+    r"(?:was|am|were) (?:wondering|hoping)|(?:think|thought|guess) (?:you|u) (?:could|can)|like you|"
+    r"(?:'d|would) like|please|mean)[a-z']+)\b")
 #: Addressing someone, and nothing else ("young man", "my dear").
 _ADDRESS = re.compile(r"^(?:young man|young lady|(?:my )?dear|darling|sweetie|sweetheart|mate|pal|buddy|"
                       r"my friend|sir|ma'am|madam|love)$")
