@@ -726,7 +726,10 @@ class SemanticParser:
         if not f.problem and cand.score < self.sure and not inherit:
             own = self.index.distinctive(skill.name)
             own_stems = {_stem(w) for w in own}
-            if not any(t in own or _stem(t) in own_stems for t in toks):
+            # An option the clause names of the device it set ("set *away* mode") is evidence too.
+            said_option = any(str(f.slots.get(k, "")).lower() in {o.lower() for o in self.options.get(
+                str(f.slots.get("device", "")).lower(), [])} for k in ("option_text", "option", "mode"))
+            if not said_option and not any(t in own or _stem(t) in own_stems for t in toks):
                 f.problem = "no evidence"
         # A parse that is mostly one free-text value needs a close exemplar ("open the garage door"
         # is no checklist name).
@@ -782,6 +785,8 @@ class SemanticParser:
         clause (its verb), and more strays than the clause has words understood."""
         if not leftover or score < self.slack_score:
             return leftover
+        if any(t in ("then", "afterwards") and i < max(leftover) for i, t in enumerate(toks)):
+            return leftover  # words after "then" are the next request, never chatter of this one
         english = getattr(self.encoder, "words", lambda: frozenset())()
         content = [t for t in toks if t not in STOPWORDS]
         if len(content) < 3 + len(leftover) or len(leftover) > 2:
@@ -1220,6 +1225,8 @@ class SemanticParser:
                     span = trim(content, cue, STATEMENT_HEADS if spec.name in STATEMENTS else frozenset())
             if span and spec.name in OPEN_TEXT and not self._introduced(skill, spec.name, toks, span[0]):
                 span = []  # "grab the watering can" is not a checklist name: nothing of the skill leads to it
+            if span and spec.name in ("name", "title") and all(toks[i] in _NOT_A_NAME for i in span):
+                span = []  # "the *whole* list" says how much of a list, not which one
             if span:
                 lo, hi = span[0], span[-1]
                 words = toks[lo:hi + 1]
@@ -1452,6 +1459,8 @@ def _fuzz(a: str, b: str) -> float:
         return 100.0 * difflib.SequenceMatcher(None, a, b).ratio()
 
 
+#: Words that say how much or which of a thing, never its name ("the whole list", "the same one").
+_NOT_A_NAME = frozenset("whole entire full complete same other current usual new old latest last".split())
 #: Words between a preposition and a number that only hedge it ("to about 40", "at like a quarter").
 _HEDGES = frozenset("a an about around roughly approximately like maybe say just only exactly".split())
 
