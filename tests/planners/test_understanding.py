@@ -194,6 +194,9 @@ def test_a_date_without_a_year_is_not_guessed() -> None:
      [("control_light", {"device": "reading desk light", "action": "on", "brightness": 25})]),
     ("make the living room light a touch brighter", [("control_light", {"device": "living room light",
                                                                          "action": "brighten"})]),
+    # "Sort that out" asks for what the remark before it says.
+    ("it's too dark in the living room, sort that out and then go to the kitchen",
+     [("control_light", {"device": "living room light", "action": "on"}), ("navigate_to", {"target_location": "kitchen"})]),
     # Texting: a 2 between words is "to".
     ("go 2 the livng room", [("navigate_to", {"target_location": "living room"})]),
     ("we've got people coming over on Saturday and I always forget half of it, what's on the dinner party "

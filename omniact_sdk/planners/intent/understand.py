@@ -72,6 +72,16 @@ _ADDRESS = re.compile(r"^(?:young man|young lady|(?:my )?dear|darling|sweetie|sw
                       r"my friend|sir|ma'am|madam|love)$")
 
 
+#: Asking to act on what was just said, and nothing more ("sort that out", "can you fix it?").
+_DO_IT = re.compile(r"^(?:(?:can|could|would|will) you |please )?(?:sort (?:that|it|this) out|sort out (?:that|it|this)|"
+                    r"fix (?:that|it|this)|deal with (?:that|it|this)|handle (?:that|it|this)|"
+                    r"take care of (?:that|it|this)|do something about (?:that|it|this))(?: for me| please)?$")
+
+
+def _bare(text: str) -> str:
+    return _DISCOURSE.sub("", _INTERJECTION.sub("", text.strip(" -–—").lower())).strip(" ,.!?")
+
+
 def is_statement(text: str) -> bool:
     """A remark about the situation ("ugh, the light's way too harsh"), not a request."""
     t = text.strip(" -–—").lower()
@@ -119,6 +129,7 @@ class Understood:
     question: str = ""
     report: bool = False
     context_only: bool = False
+    requested: bool = False  # a remark the speaker then asked to act on ("it's too dark. Sort that out")
 
 
 def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapping[int, list[Atom]],
@@ -183,7 +194,8 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
             i += 1
         # Atoms of function words only ("go", "thank you", "so um") carry no request of their own,
         # unless the run is nothing else.
-        said = {a.text: _has_content(a.text) or _sure_request(a.text, semantic, previous) for a in run}
+        said = {a.text: _has_content(a.text) or bool(_DO_IT.match(_bare(a.text)))
+                or _sure_request(a.text, semantic, previous) for a in run}
         if any(said.values()):
             run = [a for a in run if said[a.text]] if all(
                 said[a.text] or not _joins(a.text) for a in run) else run
@@ -194,6 +206,13 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
             continue
         out.extend(_parse_run(run, matcher, semantic, previous, last_objects))
         previous, last_objects = _last_reading(out, previous, last_objects)
+    # "It's too dark in here. Sort that out": the request is the remark's own reading.
+    for k, u in enumerate(out):
+        if k and _DO_IT.match(_bare(u.text)):
+            said = next((r for r in reversed(out[:k]) if r.matches or r.question), None)
+            if said is not None and said.matches and is_statement(said.text):
+                said.requested = True
+                u.matches, u.question, u.context_only = [], "", True
     # Statements that set the scene ("I'm expecting a delivery") are context, when
     # something else in the request is a request.
     acted = any(u.matches for u in out)
@@ -213,7 +232,7 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
     asked_for = {m.skill.name for u in out if u.matches and not is_statement(u.text) for m in u.matches
                  if m.skill is not None}
     for u in out:
-        if u.matches and is_statement(u.text) and any(
+        if u.matches and is_statement(u.text) and not u.requested and any(
                 m.skill is not None and (m.skill.name in asked_for or (asked_for and _acts(m.skill)))
                 for m in u.matches):
             _where_it_is(u.matches, [m for r in out if r is not u and not is_statement(r.text) for m in r.matches])
@@ -339,6 +358,8 @@ def _parse_run(run: Sequence[Atom], matcher: IntentMatcher, semantic: SemanticPa
                     continue  # "put the light on, then dim it by twenty" is two calls, not one dim
                 if width > 1 and _asks_into_act(run[i + 1:i + width], parse):
                     continue  # "my water bottle, is it on the table?" asks; it moves nothing
+                if width > 1 and any(_DO_IT.match(_bare(a.text)) for a in run[i:i + width]):
+                    continue  # "sort that out" is a clause of its own: it asks for what the remark before says
                 cost = 1.0 + (1.5 if spans_text else 0.1) * (width - 1)
                 for m in parse.matches:
                     m.text = text
@@ -347,7 +368,7 @@ def _parse_run(run: Sequence[Atom], matcher: IntentMatcher, semantic: SemanticPa
             elif width == 1:
                 # A statement that is not a request ("my grandson is coming over") is cheap to leave
                 # as context; an unparsed request is not.
-                cost = 3.0 if is_statement(text) else 100.0
+                cost = 3.0 if is_statement(text) or _DO_IT.match(_bare(text)) else 100.0
                 step, nprev, nobjs = _question(text, parse, matcher, semantic), prev, objs
             else:
                 continue
