@@ -21,7 +21,7 @@ def test_quick_planner_benchmark_scores_every_split(tmp_path):
     assert main(["--quick", "--out", str(tmp_path)]) == 0
     result = json.loads((tmp_path / "planner.json").read_text())
     u = result["understanding"]
-    splits = ("dev", "dev_b", "heldout")
+    splits = ("dev", "dev_b", "dev_c", "heldout")
     assert set(u) == {f"{s}/{v}" for s in splits for v in ("meaning", "templates")}
     for split in splits:
         meaning, templates = u[f"{split}/meaning"], u[f"{split}/templates"]
