@@ -83,9 +83,20 @@ def test_white_object_is_watched_by_depth_and_a_slip_halts_at_once() -> None:
     assert found.evidence["lifted"] and not found.evidence["put_down"]
 
 
-def test_removed_object_is_lost_even_before_the_lift() -> None:
-    _, found = _run(PICK[:3] + [(None, _wrist(None, scene_m=0.10))])
+def test_removed_object_is_lost_once_it_rode_along() -> None:
+    # Taken in the lift, one sample after it rose with the gripper (the scene receded, the object stayed).
+    _, found = _run(PICK[:4] + [(None, _wrist(None, scene_m=0.25))])
     assert found is not None and found.kind == "object_lost"
+
+
+def test_what_the_open_fingers_hover_over_is_not_lost_when_the_arm_moves_on() -> None:
+    # Above a pillbox in its tray the arm pauses (the box sits still between the open fingers for a few
+    # samples), then moves on: the box leaves the view as a held object would if taken, but it never rode
+    # along, so nothing was lost. (The price: an object taken at the grasp, before the lift, is left to the
+    # verification after the call.)
+    hover = [(-0.3, _wrist(0.09, scene_m=0.18))] * 3
+    _, found = _run(hover + [(-0.3, _wrist(None, scene_m=0.18)), (-0.3, _wrist(None, scene_m=0.18))])
+    assert found is None, found
 
 
 def test_nominal_pick_with_a_tilt_and_a_release_in_the_target_is_quiet() -> None:

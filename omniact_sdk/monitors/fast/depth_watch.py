@@ -20,7 +20,9 @@ Cues, per sample (depth read at about ``depth_width`` pixels across):
   grip moves a part toward the camera about as much (a tenth of its pixels
   nearer by ``still_m`` or ``tilt_share`` of the rest's move rules a slip out).
   Lifted, the fingers have closed: what closing them moves is not looked at;
-- *gone*: the held object's pixels fell below ``lost_frac`` of their peak;
+- *gone*: the held object's pixels fell below ``lost_frac`` of their peak,
+  once it rode along (what the open fingers hovered over leaves the view as
+  the arm moves on; an object taken before the lift is left to verification);
 - *put down*: new surface inside the target's volume (fixed depth cameras,
   before vs now, as the depth tier measures it) while the object is still
   held: from then on losing it from the gripper is expected. The place
@@ -242,7 +244,9 @@ class DepthWatch(PickCues):
         # closing behind a fallen object come nearer, a small share next to its fall).
         slipping = (self.lifted and timely and away >= s.slip_m
                     and toward <= max(s.still_m, away * s.tilt_share))
-        gone = self.peak > 0 and n_obj < s.lost_frac * self.peak
+        # Gone only from a grip it rode in: an object the open fingers hovered over leaves the view as the arm
+        # moves on, the same way a held one vanishes when taken.
+        gone = self.peak > 0 and self.rode and n_obj < s.lost_frac * self.peak
         if held and in_target and not slipping:
             self.placed = True  # lowered into the target: letting go of it from now on is the plan
         self.prev_t = t
