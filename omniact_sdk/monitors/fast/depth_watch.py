@@ -101,8 +101,7 @@ class DepthWatch(PickCues):
     settled: int = 0  # samples in a row the object sat still between the fingers (before it first counted as held)
     lifted: bool = False
     placed: bool = False
-    scene_last: Optional[float] = None  # the wrist view's scene depth at this sample and the one before
-    prev_scene: Optional[float] = None
+    scene_last: Optional[float] = None  # the wrist view's scene depth at the previous sample
     rode: bool = False  # the object sat still between the fingers while the scene beyond moved
     last_wrist: Optional["np.ndarray"] = None
     wrist_moved: bool = False
@@ -208,7 +207,7 @@ class DepthWatch(PickCues):
         arrived, left, shift, moving = self._places(frames)
         timely = self.prev_t is not None and t is not None and t - self.prev_t <= s.rate_window_s
         n_obj, away, toward, scene, depth = 0, 0.0, 0.0, 0.0, 0.0
-        self.prev_scene = self.scene_last
+        prev_scene = self.scene_last
         if grip is not None:
             region, obj, scene = grip
             self.scene_last = scene
@@ -233,7 +232,7 @@ class DepthWatch(PickCues):
         # Lifted once it also rode along while the scene beyond moved: one the open fingers hover over (a
         # pillbox in its tray before the grasp) stays put only while the arm does, with the tray floor far
         # beyond it; a held one keeps its depth as the scene recedes.
-        if held and steady and self.prev_scene is not None and abs(scene - self.prev_scene) >= s.ride_m:
+        if held and steady and prev_scene is not None and abs(scene - prev_scene) >= s.ride_m:
             self.rode = True
         if held:
             self.peak = max(self.peak, n_obj)

@@ -6,6 +6,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Mapping, Optional
 
+from ...nlu.entities import names_of
+
 if TYPE_CHECKING:
     from ...skills import Skill
 
@@ -118,6 +120,27 @@ def excluded_names(vocabulary: tuple[str, ...], world: "Mapping[str, Any]") -> d
         names = {n.strip().lower() for k in siblings for e in world.get(k, []) for n in str(e).split("|")}
         out[options[-1]] = names - mine
     return out
+
+
+def offered_entries(vocabulary: tuple[str, ...], world: "Mapping[str, Any]") -> list[tuple[str, str]]:
+    """(world key, entry) for every name a slot of ``vocabulary`` is offered: its lists, less the
+    names a sibling list classifies (``excluded_names``)."""
+    excluded = excluded_names(vocabulary, world)
+    out = []
+    for key in resolve_vocabulary(vocabulary, world):
+        for entry in world.get(key, []):
+            names = names_of(str(entry))
+            if names and names[0].lower() not in excluded.get(key, ()):
+                out.append((key, entry))
+    return out
+
+
+def has_devices(specs: "Mapping[str, FieldSpec]", world: "Mapping[str, Any]") -> bool:
+    """A skill with a ``device`` name slot has at least one device of its kind in this world."""
+    spec = specs.get("device")
+    if spec is None or spec.kind != "text" or not spec.vocabulary:
+        return True
+    return bool(offered_entries(spec.vocabulary, world))
 
 
 def skill_fields(skill: "Skill") -> dict[str, FieldSpec]:

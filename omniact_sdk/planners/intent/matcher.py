@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Optional, Sequence, Un
 from ...nlu.entities import plural  # noqa: F401  (re-exported: the planner's instance expansion uses it)
 from ..world import names_of
 from .clauses import Atom, join_atoms
-from .fields import FieldSpec, excluded_names, resolve_vocabulary, skill_fields, vocabulary_for
+from .fields import FieldSpec, has_devices, offered_entries, resolve_vocabulary, skill_fields, vocabulary_for
 from .text import canonical_template_units, canonical_units
 
 if TYPE_CHECKING:
@@ -122,7 +122,7 @@ class IntentMatcher:
         for skill in registry:
             specs = skill_fields(skill)
             self.fields[skill.name] = specs
-            if not self._has_devices(specs):
+            if not has_devices(specs, self.world):
                 continue  # a plug's templates with no plug here would switch "the only one", which is none
             data = []
             for raw in skill.sentences:
@@ -160,15 +160,6 @@ class IntentMatcher:
             log.warning("intent planner: %s", problem)
         return intents_cls.from_dict({"language": "en", "intents": good})
 
-    def _has_devices(self, specs: dict[str, FieldSpec]) -> bool:
-        """A skill with a ``device`` name slot has at least one device of its kind in this world."""
-        spec = specs.get("device")
-        if spec is None or spec.kind != "text" or not spec.vocabulary:
-            return True
-        excluded = excluded_names(tuple(spec.vocabulary), self.world)
-        return any(names_of(e) and names_of(e)[0].lower() not in excluded.get(key, ())
-                   for key in resolve_vocabulary(tuple(spec.vocabulary), self.world) for e in self.world.get(key, []))
-
     # -- slot lists --------------------------------------------------------
     def _rewrite_slots(self, skill: str, sentence: str, specs: dict[str, FieldSpec]) -> str:
         def repl(m: re.Match[str]) -> str:
@@ -205,16 +196,12 @@ class IntentMatcher:
             return TextSlotList.from_tuples([("yes", True), ("true", True), ("on", True), ("no", False),
                                              ("false", False), ("off", False)], allow_template=False)
         pairs = []
-        excluded = excluded_names(tuple(vocab), self.world)
-        for key in resolve_vocabulary(tuple(vocab), self.world):
-            for entry in self.world.get(key, []):
-                names = names_of(entry)
-                if not names or names[0].lower() in excluded.get(key, ()):
-                    continue
-                for name in names:
-                    low = name.lower()
-                    pairs.append((low, names[0]))
-                    pairs.append((plural(low), names[0]))
+        for _, entry in offered_entries(tuple(vocab), self.world):
+            names = names_of(entry)
+            for name in names:
+                low = name.lower()
+                pairs.append((low, names[0]))
+                pairs.append((plural(low), names[0]))
         if spec is not None and spec.name == "with_item":
             pairs.append(("nothing", "none"))
             pairs.append(("none", "none"))
@@ -277,7 +264,7 @@ class IntentMatcher:
     def capabilities(self) -> str:
         """A short list of what the templates cover, for questions."""
         labels = [s.name.replace("_", " ") for s in self.registry
-                  if s.sentences and self._has_devices(self.fields.get(s.name, {}))]
+                  if s.sentences and has_devices(self.fields.get(s.name, {}), self.world)]
         return ", ".join(labels) if labels else "nothing (no skill has sentence templates)"
 
     # -- segmentation ------------------------------------------------------

@@ -36,7 +36,7 @@ from ...nlu.entities import EntityLinker, Mention, names_of, tokens
 from ...nlu.lexicon import (DAY_WORDS, DETERMINERS, ENUM_WORDS, FILLERS, PEOPLE, SOURCE_PREPS, TARGET_PREPS,
                             drop_filler_phrases)
 from ...nlu.quantities import Quantity, find_quantities
-from .fields import FieldSpec, excluded_names, resolve_vocabulary, skill_fields
+from .fields import FieldSpec, excluded_names, has_devices, resolve_vocabulary, skill_fields
 from .matcher import ClauseMatch, split_fixed
 
 if TYPE_CHECKING:
@@ -395,8 +395,7 @@ class SemanticParser:
         self.located = _pairs(self.world.get("located", []))
         # A skill for a kind of device this deployment has none of ("control_switch" with no plug) cannot
         # act: "the only one" it would default to does not exist.
-        self.unavailable = {name for name, fs in self.fields.items()
-                            if any(n == "device" and f.vocabulary and not self._candidates(name, n) for n, f in fs.items())}
+        self.unavailable = {name for name, fs in self.fields.items() if not has_devices(fs, self.world)}
         #: Values standing instructions give a call (skill, slots so far) -> {slot: value}; set per request.
         self.standing: Optional[Any] = None
         self._possessors: frozenset[str] = frozenset()  # of the clause being parsed
@@ -405,14 +404,6 @@ class SemanticParser:
         self._by_length: dict[int, list[str]] = {}
         self.options = {k: [o.strip() for o in v.split(";") if o.strip()]
                         for k, v in _pairs(self.world.get("options", [])).items()}
-
-    def _candidates(self, skill: str, slot: str) -> list[str]:
-        """The names the world offers a name slot (its lists, less what a sibling list classifies)."""
-        names: list[str] = []
-        for key in self.vocab[skill][slot]:
-            excluded = self.excluded[skill][slot].get(key, set())
-            names.extend(e for e in self.world.get(key, []) if not {n.strip().lower() for n in str(e).split("|")} & excluded)
-        return names
 
     def drive_skill(self) -> Optional[tuple["Skill", str]]:
         """The skill that moves the robot to a named place, and its place parameter."""
@@ -1181,16 +1172,11 @@ class SemanticParser:
         quoted = self._quoted_span(toks, content)
         for spec in sorted(free, key=lambda s: (s.name not in OPEN_TEXT, 0 if s.name in FREE_TEXT_MARKERS else 1)):
             span: list[int] = []
-            if quoted and spec.name in OPEN_TEXT:
-                span, quoted = quoted, []
-                lo, hi = span[0], span[-1]
-                f.slots[spec.name] = f.said[spec.name] = " ".join(toks[lo:hi + 1])
-                f.wild.append(spec.name)
-                f.used.update(range(lo, hi + 1))
-                content = [i for i in content if i < lo or i > hi]
-                continue
+            from_quote = bool(quoted) and spec.name in OPEN_TEXT
             pattern = _properties(self.registry.get(skill)).get(spec.name, {}).get("pattern")
-            if pattern and " " not in pattern and "\\s" not in pattern:
+            if from_quote:
+                span, quoted = quoted, []  # said outright: nothing need introduce it
+            elif pattern and " " not in pattern and "\\s" not in pattern:
                 # A code ("JD014600003828172"): one token that fits the schema's pattern and has a digit.
                 span = [i for i in content if any(c.isdigit() for c in toks[i]) and re.fullmatch(pattern, toks[i])][:1]
             elif spec.name not in OPEN_TEXT:
@@ -1223,9 +1209,10 @@ class SemanticParser:
                                 break
                 else:
                     span = trim(content, cue, STATEMENT_HEADS if spec.name in STATEMENTS else frozenset())
-            if span and spec.name in OPEN_TEXT and not self._introduced(skill, spec.name, toks, span[0]):
+            if span and not from_quote and spec.name in OPEN_TEXT and \
+                    not self._introduced(skill, spec.name, toks, span[0]):
                 span = []  # "grab the watering can" is not a checklist name: nothing of the skill leads to it
-            if span and spec.name in ("name", "title") and all(toks[i] in _NOT_A_NAME for i in span):
+            if span and not from_quote and spec.name in ("name", "title") and all(toks[i] in _NOT_A_NAME for i in span):
                 span = []  # "the *whole* list" says how much of a list, not which one
             if span:
                 lo, hi = span[0], span[-1]
@@ -1256,7 +1243,7 @@ class SemanticParser:
         if place and open_places:
             f.slots[open_places[0]] = place
             f.said[open_places[0]] = "there"
-            f.used.add(toks.index("there"))
+            f.used.add(at)
 
     def _quoted_span(self, toks: list[str], content: list[int]) -> list[int]:
         """The positions of the clause's first quoted span, when no other slot took its words."""

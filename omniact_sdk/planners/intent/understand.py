@@ -79,13 +79,19 @@ _DO_IT = re.compile(r"^(?:(?:can|could|would|will) you |please )?(?:sort (?:that
 
 
 def _bare(text: str) -> str:
+    """The clause without its opening interjections and discourse words, lower case."""
     return _DISCOURSE.sub("", _INTERJECTION.sub("", text.strip(" -–—").lower())).strip(" ,.!?")
+
+
+def _acts_on_the_remark(text: str) -> bool:
+    """ "Sort that out", "can you fix it?": a request for what the remark before it says."""
+    return bool(_DO_IT.match(_bare(text)))
 
 
 def is_statement(text: str) -> bool:
     """A remark about the situation ("ugh, the light's way too harsh"), not a request."""
     t = text.strip(" -–—").lower()
-    bare = _DISCOURSE.sub("", _INTERJECTION.sub("", t)).strip(" ,.!?")
+    bare = _bare(text)
     return bool(_STATEMENT.match(t) or _STATEMENT.match(_INTERJECTION.sub("", t)) or _STATEMENT.match(bare)
                 or _NARRATIVE.match(bare) or _ADDRESS.match(bare))
 
@@ -194,7 +200,7 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
             i += 1
         # Atoms of function words only ("go", "thank you", "so um") carry no request of their own,
         # unless the run is nothing else.
-        said = {a.text: _has_content(a.text) or bool(_DO_IT.match(_bare(a.text)))
+        said = {a.text: _has_content(a.text) or _acts_on_the_remark(a.text)
                 or _sure_request(a.text, semantic, previous) for a in run}
         if any(said.values()):
             run = [a for a in run if said[a.text]] if all(
@@ -208,7 +214,7 @@ def understand(segments: Sequence[Union[ClauseMatch, Unmatched]], atoms_of: Mapp
         previous, last_objects = _last_reading(out, previous, last_objects)
     # "It's too dark in here. Sort that out": the request is the remark's own reading.
     for k, u in enumerate(out):
-        if k and _DO_IT.match(_bare(u.text)):
+        if k and _acts_on_the_remark(u.text):
             said = next((r for r in reversed(out[:k]) if r.matches or r.question), None)
             if said is not None and said.matches and is_statement(said.text):
                 said.requested = True
@@ -358,7 +364,7 @@ def _parse_run(run: Sequence[Atom], matcher: IntentMatcher, semantic: SemanticPa
                     continue  # "put the light on, then dim it by twenty" is two calls, not one dim
                 if width > 1 and _asks_into_act(run[i + 1:i + width], parse):
                     continue  # "my water bottle, is it on the table?" asks; it moves nothing
-                if width > 1 and any(_DO_IT.match(_bare(a.text)) for a in run[i:i + width]):
+                if width > 1 and any(_acts_on_the_remark(a.text) for a in run[i:i + width]):
                     continue  # "sort that out" is a clause of its own: it asks for what the remark before says
                 cost = 1.0 + (1.5 if spans_text else 0.1) * (width - 1)
                 for m in parse.matches:
@@ -368,7 +374,7 @@ def _parse_run(run: Sequence[Atom], matcher: IntentMatcher, semantic: SemanticPa
             elif width == 1:
                 # A statement that is not a request ("my grandson is coming over") is cheap to leave
                 # as context; an unparsed request is not.
-                cost = 3.0 if is_statement(text) or _DO_IT.match(_bare(text)) else 100.0
+                cost = 3.0 if is_statement(text) or _acts_on_the_remark(text) else 100.0
                 step, nprev, nobjs = _question(text, parse, matcher, semantic), prev, objs
             else:
                 continue
@@ -406,9 +412,10 @@ def _loses_a_call(atoms: Sequence[Atom], joined: ClauseParse, semantic: Semantic
     if len(calls) <= len(joined.matches):
         return False
     # Distinct calls only: "the pillbox, the bottle" read one by one are one move each, as joined.
-    said = {(m.skill.name if m.skill else "", tuple(sorted((k, str(v)) for k, v in m.slots.items()))) for m in calls}
-    kept = {(m.skill.name if m.skill else "", tuple(sorted((k, str(v)) for k, v in m.slots.items())))
-            for m in joined.matches}
+    def call(m: ClauseMatch) -> tuple[str, tuple[tuple[str, str], ...]]:
+        return m.skill.name if m.skill else "", tuple(sorted((k, str(v)) for k, v in m.slots.items()))
+
+    said, kept = {call(m) for m in calls}, {call(m) for m in joined.matches}
     return len(said - kept) > 0 and len(said) > len(kept)
 
 

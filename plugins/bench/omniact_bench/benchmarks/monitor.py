@@ -188,7 +188,7 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
             live.append(res)
             print(f"  live {trial.id:>16} {trial.item:>8} {res['perturbation'] or 'nominal':<16} {res['code']:<10} "
                   f"anomaly={res['anomaly']} latency={_r(res['preemption_ms'], 1)} ms"
-                  + (" (the object had left the gripper by itself)" if res["preempted"] and res["lost_by_itself"]
+                  + (" (the pick had failed by itself)" if res["preempted"] and res["lost_by_itself"]
                      and res["preemption_ms"] is None else ""), flush=True)
     perturbed = [r for r in live if r["perturbation"]]
     lat = [r["preemption_ms"] for r in perturbed if r["preempted"] and r["preemption_ms"] is not None]
@@ -213,8 +213,8 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
         "live_runs": len(live),
         "preempted": f"{len(lat)}/{len(perturbed)} perturbed live runs halted after the onset",
         "not_preempted": [r["id"] for r in perturbed if not r["preempted"]],
-        # A halt is false when the oracle says the object was still in hand (or never lost): a nominal run
-        # whose grasp failed by itself (the object held, then dropped) was rightly halted.
+        # A halt is false unless the oracle says the pick had already failed by itself (the object held,
+        # then dropped; or the fingers closed on nothing): such a run was rightly halted.
         "false_preemptions": f"{sum(r['preempted'] and not r.get('lost_by_itself') for r in nominal_live)}/"
                              f"{len(nominal_live)} nominal live runs, "
                              f"{sum(not r.get('lost_by_itself') for r in early)}/{len(perturbed)} perturbed live "
@@ -272,7 +272,8 @@ def _run_set(args: argparse.Namespace, ts: Any, fname: str, monitors: dict[str, 
 
 LIVE_RESULT = ("preemption_ms_median", "preemption_ms_p95")
 LIVE_DETAILS = ("monitor_rate_hz", "live_runs", "preempted", "not_preempted", "false_preemptions",
-                "natural_failures_halted", "slip_physics_ms", "watch_check_ms_median", "preemption_ms_max", "preemption_by_perturbation", "live_watch", "live")
+                "natural_failures_halted", "slip_physics_ms", "watch_check_ms_median", "preemption_ms_max",
+                "preemption_by_perturbation", "live_watch", "live")
 
 
 def _merge_live(out: Path, fname: str, result: dict[str, Any], details: dict[str, Any]

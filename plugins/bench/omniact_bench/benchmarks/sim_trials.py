@@ -151,7 +151,8 @@ class _GripTruth:
 
     def __init__(self, world: Any, obj: str) -> None:
         self.world, self.obj = world, obj
-        self.held_once, self.released_at = False, None  # type: bool, Optional[float]
+        self.held_once = False
+        self.released_at: Optional[float] = None
         self._holding = False
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="grip-truth", daemon=True)
@@ -238,7 +239,7 @@ def run_live_trial(trial: Any, cameras: Sequence[str], width: int, height: int, 
         end = read_oracle(world)
         pre = out.result.data.get("preemption") or {}
         kinds = {"remove_object", "slip_after_lift", "displace_before_grasp"}
-        onset = next((e.sim_time for e in world.oracle().perturbations if e.kind in kinds), None)
+        onset = next((e.sim_time for e in end.perturbations if e.kind in kinds), None)
         halted = pre.get("halted_clock")
         latency = (halted - onset) * 1000 if (halted is not None and onset is not None and halted >= onset) else None
         # Where the time goes: onset -> the newest frame of the set that showed it (sampling, physics) ->
