@@ -15,6 +15,13 @@ instead, on data/update_exemplars.json alone; with ``--cv`` it reports 5-fold
 cross-validated precision and recall of ``update`` on those exemplars.
 
     .venv/bin/python scripts/train_durable_reader.py --head update [--cv] --l2 1e-3 --threshold 0.5
+
+``--head supersede`` trains the supersede reader (omniact_sdk/memory/supersede.py)
+on benchmarks/data/memory/supersede_dev.json (never the held-out split): one row
+per (later sentence, rule in force) pair, as memory itself sees them after the
+earlier sentences were said. ``--cv`` reports 5-fold cross-validation by item.
+
+    .venv/bin/python scripts/train_durable_reader.py --head supersede [--cv] --l2 1e-2 --threshold 0.5
 """
 
 from __future__ import annotations
@@ -29,6 +36,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DEV = ROOT / "benchmarks" / "data" / "memory" / "extraction_dev.json"
 OUT = ROOT / "omniact_sdk" / "memory" / "data" / "durable_reader.json"
 UPDATE_OUT = ROOT / "omniact_sdk" / "memory" / "data" / "update_reader.json"
+SUPERSEDE_DEV = ROOT / "benchmarks" / "data" / "memory" / "supersede_dev.json"
+SUPERSEDE_OUT = ROOT / "omniact_sdk" / "memory" / "data" / "supersede_reader.json"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,13 +47,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=600)
     ap.add_argument("--threshold", type=float, default=0.6,
                     help="summed probability of the kept labels a sentence needs to be kept")
-    ap.add_argument("--head", choices=("durable", "update"), default="durable",
+    ap.add_argument("--head", choices=("durable", "update", "supersede"), default="durable",
                     help="which reader to train (default: the durable-statement reader)")
     args = ap.parse_args(argv)
 
     from omniact_sdk.memory.durable import load_exemplars, train
     from omniact_sdk.nlu.encoder import MiniLMEncoder
 
+    if args.head == "supersede":
+        return _supersede_head(args)
     enc = MiniLMEncoder()
     if args.head == "update":
         return _update_head(enc, args)
@@ -90,6 +101,75 @@ def _update_head(enc, args: argparse.Namespace) -> int:
     weights["trained_on"] = {"exemplars": len(items), "l2": args.l2, "steps": args.steps}
     UPDATE_OUT.write_text(json.dumps(weights) + "\n", encoding="utf-8")
     print(f"wrote {UPDATE_OUT} ({UPDATE_OUT.stat().st_size // 1024} KiB)")
+    return 0
+
+
+def supersede_rows(items: list[dict]) -> list[tuple[str, list[list[float]], list[int]]]:
+    """(item id, feature rows, labels) per item: the earlier sentences are said to a
+    fresh memory, then the later one is scored against every rule memory holds."""
+    from omniact_sdk.memory import HierarchicalMemory, InMemoryStore
+    from omniact_sdk.memory.events import parse_event
+
+    out = []
+    for it in items:
+        mem = HierarchicalMemory(InMemoryStore(), budget_tokens=4000)
+        try:
+            mem._judge_missing = True  # the rows must not depend on the weights being trained
+            t = 1_767_000_000.0
+            rows: list[list[float]] = []
+            labels: list[int] = []
+            norm = [" ".join(x.lower().split()) for x in it["said"]]
+            # The earlier sentences all hold together: each one against those before it ends nothing.
+            for k, text in enumerate([*it["said"], it["then"]]):
+                readings = [mem._as_change(r) for r in mem.reader.read_all(text)] if mem.reader else []
+                _, texts, got = mem.pair_rows(text, readings, "user")
+                rows += got
+                for said in texts:
+                    owner = next((i for i, x in enumerate(norm) if " ".join(said.lower().split()) in x), None)
+                    labels.append(int(k == len(it["said"]) and owner in it["retires"]))
+                if k < len(it["said"]):
+                    mem.record(parse_event({"kind": "user_request", "text": text, "timestamp": t + k * 86400.0}))
+                    mem.close_segment("subtask done")
+                    mem.settle()
+        finally:
+            mem.close()
+        out.append((it["id"], rows, labels))
+    return out
+
+
+def _supersede_head(args: argparse.Namespace) -> int:
+    from omniact_sdk.memory.supersede import PAIR_FEATURES, SupersedeReader, train_pairs
+
+    items = json.loads(SUPERSEDE_DEV.read_text("utf-8"))["items"]
+    data = supersede_rows(items)
+    if args.cv:
+        tp = fp = fn = 0
+        for k in range(5):
+            fit = [(r, y) for i, (_, rows, ys) in enumerate(data) if i % 5 != k for r, y in zip(rows, ys)]
+            w = train_pairs([r for r, _ in fit], [y for _, y in fit], l2=args.l2)
+            judge = SupersedeReader(weights={"features": list(PAIR_FEATURES), "w": w, "threshold": args.threshold})
+            for i, (_, rows, ys) in enumerate(data):
+                if i % 5 == k:
+                    for r, y in zip(rows, ys):
+                        said = judge.ends(r)
+                        tp += said and y == 1
+                        fp += said and y == 0
+                        fn += (not said) and y == 1
+        print(json.dumps({"pairs": sum(len(ys) for _, _, ys in data), "ends": sum(sum(ys) for _, _, ys in data),
+                          "precision": round(tp / max(tp + fp, 1), 3), "recall": round(tp / max(tp + fn, 1), 3),
+                          "l2": args.l2, "threshold": args.threshold}))
+        return 0
+    from omniact_sdk.nlu.encoder import MiniLMEncoder
+
+    rows = [r for _, rs, _ in data for r in rs]
+    ys = [y for _, _, y_ in data for y in y_]
+    w = train_pairs(rows, ys, l2=args.l2)
+    weights = {"format": "omniact-supersede-reader/1", "encoder": MiniLMEncoder().name,
+               "features": list(PAIR_FEATURES), "w": w, "threshold": args.threshold,
+               "trained_on": {"items": len(items), "pairs": len(rows), "ends": sum(ys), "l2": args.l2,
+                              "dev_sha256": hashlib.sha256(SUPERSEDE_DEV.read_bytes()).hexdigest()[:16]}}
+    SUPERSEDE_OUT.write_text(json.dumps(weights, indent=1) + "\n", encoding="utf-8")
+    print(f"wrote {SUPERSEDE_OUT}: " + ", ".join(f"{n} {v:+.2f}" for n, v in zip(PAIR_FEATURES, w)))
     return 0
 
 

@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("omniact.memory")
 
-__all__ = ["DurableReader", "Reading", "LABELS", "split_clauses", "form_features", "retracts", "load_encoder", "is_model"]
+__all__ = ["DurableReader", "Reading", "LABELS", "split_clauses", "clauses_of", "form_features", "retracts", "load_encoder", "is_model"]
 
 LABELS = ("constraint", "preference", "instruction", "fact", "revocation", "none")
 DURABLE = frozenset(LABELS[:4])
@@ -61,6 +61,16 @@ def split_clauses(text: str) -> list[str]:
             if len(_WORD.findall(part.lower())) >= 3:
                 out.append(part)
     return out
+
+
+_CLAUSE = re.compile(r"\s*(?:,|;|—|–| - |\bso\b|\bbut\b)\s*", re.I)
+
+
+def clauses_of(text: str) -> list[str]:
+    """The clauses of a sentence that has more than one, each of four words or more
+    (a shorter one is mostly its subject: "Nan's number changed")."""
+    parts = _CLAUSE.split(text)
+    return [c for c in parts if len(_WORD.findall(c.lower())) >= 4] if len(parts) > 1 else []
 
 
 def load_encoder() -> Optional["SentenceEncoder"]:

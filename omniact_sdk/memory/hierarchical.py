@@ -22,10 +22,11 @@ from .boundaries import BoundaryDetector, OpenSegment
 from .compressor import Compressor, ReflectionDraft, StructuredCompressor
 from .context import MemoryContext
 from .events import Failure, Preference, UserRequest, fmt_time, parse_event
-from .durable import DurableReader, Reading, retracts
+from .durable import DurableReader, Reading, clauses_of, retracts
+from .supersede import SupersedeReader, candidate_rows
 from .updates import UPDATE_TOPIC, UpdateReader
 from .meaning import CHANGED, REVOKES, REVOKES_UNCUED, SAME, VectorIndex, best_matches, has_change_word, has_replacement, relation, \
-    revocation_subject
+    revocation_subject, cosine
 from .records import Category, EventRecord, ReflectionKind, ReflectionRecord, SummaryRecord
 from .retrieval import LexicalIndex, terms
 from .sensory import SensoryBuffer
@@ -99,6 +100,9 @@ class HierarchicalMemory:
         self._use_meaning = bool(meaning)
         self._updates: Optional[UpdateReader] = None
         self._updates_missing = False  # no usable update weights: change words alone say what is news
+        self._judge: Optional[SupersedeReader] = None
+        self._judge_missing = False  # no usable supersede weights: similarity thresholds decide
+        self._ending: Optional[dict[int, float]] = None
         self._vectors = VectorIndex(None)
         self._load()
 
@@ -256,10 +260,12 @@ class HierarchicalMemory:
         """Durable statements, revocations and news in what a person said, each
         with whether it reports a change (model work happens here, outside the
         store transaction)."""
+        self._ending = None
         if not isinstance(event, UserRequest) or self.reader is None:
             return []
         readings = [self._as_change(r) for r in self.reader.read_all(event.text)]
         news = self._news(readings)
+        self._ending = self._ends(event.text, readings, event.speaker)
         # What was said but kept as no rule can still be revoked later (it lives on in
         # episode summaries): remember it with its vector.
         self._said.extend((r.text, r.vector) for r, n in zip(readings, news)
@@ -281,12 +287,71 @@ class HierarchicalMemory:
         for i, p in zip(todo, probs):
             out[i] = p >= bar or (words and has_change_word(readings[i].text))
         # The news may sit in one clause ("the model ship has set hard, you can dust around it").
-        rest = [(i, c) for i in todo if not out[i] and updates is not None for c in _clauses(readings[i].text)]
+        rest = [(i, c) for i in todo if not out[i] and updates is not None for c in clauses_of(readings[i].text)]
         if rest and updates is not None:
             vecs = self._vectors.encoder.encode([c for _, c in rest])  # type: ignore[union-attr]
             for (i, _), p in zip(rest, updates.probability(vecs, [c for _, c in rest])):
                 out[i] = out[i] or p >= bar
         return out
+
+    def pair_rows(self, text: str, readings: Sequence[Reading], speaker: str
+                  ) -> tuple[list[int], list[str], list[list[float]]]:
+        """The rules in force of ``speaker`` (ids; negative for a sentence said but kept
+        as none), their texts, and the :mod:`.supersede` features of ``text`` against
+        each: what :meth:`_ends` decides on, and what its reader is trained on."""
+        if not self._vectors.enabled or self._vectors.encoder is None:
+            return [], [], []
+        updates = self._update_reader()
+        pieces = [r.text for r in readings if len(readings) > 1]
+        pieces += [c for r in readings for c in clauses_of(r.text)]
+        whole = self._vectors.embed(text)
+        vectors = [whole] + (list(self._vectors.encoder.encode(pieces)) if pieces else [])
+        update = max(updates.probability(vectors, [text] + pieces)) if updates is not None else 0.0
+        refs: list[int] = []
+        cands: list[tuple[str, Any, bool]] = []
+        for rid, vec in self._rules():
+            r = self._reflection_records[rid]
+            if r.scope == speaker:
+                refs.append(rid)
+                cands.append((r.content, vec, _is_constraint(r.category)))
+        # Sentences said but kept as none pile up over months: only the closest few can be meant.
+        retired = set(self._retired)
+        said = [(i, t, v) for i, (t, v) in enumerate(self._said) if t not in retired]
+        if len(said) > _SAID_CANDIDATES and whole is not None:
+            said = sorted(said, key=lambda x: -cosine(whole, x[2]))[:_SAID_CANDIDATES]
+        for i, text_i, vec in said:
+            refs.append(-1 - i)
+            cands.append((text_i, vec, False))
+        rows = candidate_rows(text, vectors, update=update, new_is_rule=any(r.durable for r in readings),
+                              candidates=cands)
+        return refs, [c[0] for c in cands], rows
+
+    def _ends(self, text: str, readings: Sequence[Reading], speaker: str) -> Optional[dict[int, float]]:
+        """The rules in force that ``text`` ends, with the supersede reader's probability;
+        None without that reader (memory then decides by similarity thresholds)."""
+        judge = self._supersede_reader()
+        if judge is None or not readings:
+            return None
+        refs, _, rows = self.pair_rows(text, readings, speaker)
+        out = {}
+        for ref, row in zip(refs, rows):
+            p = judge.probability(row)
+            if p >= judge.threshold:
+                out[ref] = p
+        return out
+
+    def _supersede_reader(self) -> Optional[SupersedeReader]:
+        if self._judge is None and not self._judge_missing:
+            try:
+                judge = SupersedeReader()
+                encoder = getattr(self._vectors.encoder, "name", None)
+                if judge.encoder_name != encoder:
+                    raise ValueError(f"its weights are for {judge.encoder_name!r}, not {encoder!r}")
+                self._judge = judge
+            except (OSError, ValueError) as exc:
+                log.warning("memory: no supersede reader (%s); replaced rules are found by similarity", exc)
+                self._judge_missing = True
+        return self._judge
 
     def _update_reader(self) -> Optional[UpdateReader]:
         """The shipped update reader, or None (with one warning) when its weights are
@@ -370,7 +435,28 @@ class HierarchicalMemory:
                         new.append(r)
                 else:
                     self._said.append((reading.text, reading.vector))
+            if self._ending:
+                self._retire_ended(event, readings, rec.id, retired)
         return new, retired
+
+    def _retire_ended(self, event: UserRequest, readings: list[tuple[Reading, bool]], source_event: int,
+                      retired: list[int]) -> None:
+        """Retire what the supersede reader says this utterance ends and nothing above
+        retired yet. A health or safety rule goes only for news or a word that
+        retracts, never for a wish."""
+        news = any(n for _, n in readings) or retracts(event.text)
+        for ref in sorted(self._ending or {}, key=lambda k: -(self._ending or {})[k]):
+            if ref < 0:
+                if -1 - ref < len(self._said):
+                    self._retire_said(self._said[-1 - ref][0], event.timestamp, source_event)
+                continue
+            old = self._reflection_records.get(ref)
+            if old is None or ref in retired or not old.active:
+                continue
+            if _is_constraint(old.category) and not news:
+                continue
+            self.store.update_reflection(ref, active=False)
+            retired.append(ref)
 
     def _supersede_by_news(self, reading: Reading, speaker: str, ts: float, source_event: int,
                            retired: list[int]) -> Optional[int]:
@@ -378,8 +464,10 @@ class HierarchicalMemory:
         sentence is most about, by its whole or one of its clauses; returns its id
         (negative for a said sentence), or None when nothing is close enough. Only the
         speaker's own rules: set against another person's, it is a conflict to ask about."""
+        if self._ending is not None:
+            return self._best_ended(reading, ts, source_event, retired)
         vectors = [reading.vector]
-        clauses = _clauses(reading.text)
+        clauses = clauses_of(reading.text)
         if clauses:
             vectors.extend(self._vectors.encoder.encode(clauses))  # type: ignore[union-attr]
         rules = [(rid, v) for rid, v in self._rules(retired) if self._reflection_records[rid].scope == speaker]
@@ -402,6 +490,24 @@ class HierarchicalMemory:
         self.store.update_reflection(rid, active=False)
         retired.append(rid)
         return rid
+
+    def _best_ended(self, reading: Reading, ts: float, source_event: int, retired: list[int]) -> Optional[int]:
+        """The supersede reader's most likely rule ended by this news, retired; None if none."""
+        for ref in sorted(self._ending or {}, key=lambda k: -(self._ending or {})[k]):
+            if ref < 0:
+                if -1 - ref < len(self._said):
+                    self._retire_said(self._said[-1 - ref][0], ts, source_event)
+                    return ref
+                continue
+            old = self._reflection_records.get(ref)
+            if old is None or ref in retired:
+                continue
+            if _is_constraint(old.category) and reading.label == "preference":
+                continue
+            self.store.update_reflection(ref, active=False)
+            retired.append(ref)
+            return ref
+        return None
 
     def _rules(self, exclude: Iterable[int] = ()) -> list[tuple[int, Any]]:
         """Active user rules (preference-kind reflections) with their vectors."""
@@ -731,16 +837,9 @@ def _is_constraint(category: Optional[Category]) -> bool:
     return category is not None and category.is_constraint
 
 
-def _clauses(text: str) -> list[str]:
-    """The clauses of a sentence that has more than one, each of four words or more
-    (a shorter one is mostly its subject: "Nan's number changed")."""
-    parts = _CLAUSE.split(text)
-    return [c for c in parts if len(_WORDS.findall(c.lower())) >= 4] if len(parts) > 1 else []
-
-
-_CLAUSE = re.compile(r"\s*(?:,|;|—|–| - |\bso\b|\bbut\b)\s*", re.I)
 _PIECE = re.compile(r"( — |; | / | \| |\"|: )")
 _WORDS = re.compile(r"[a-z0-9']+")
+_SAID_CANDIDATES = 16
 _REVOKED = "(a rule since revoked or replaced)"
 
 

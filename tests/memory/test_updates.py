@@ -104,7 +104,12 @@ def test_update_weights_for_another_encoder_degrade_to_change_words(reader: Dura
         r.encoder_name = "some-other-model"
         return r
 
+    def no_supersede_weights():
+        raise OSError("no data/supersede_reader.json")
+
     monkeypatch.setattr(hier, "UpdateReader", other_encoder)
+    # The supersede reader would still end the rule ("shut down"): this is the change words alone.
+    monkeypatch.setattr(hier, "SupersedeReader", no_supersede_weights)
     mem = HierarchicalMemory(meaning=reader)
     with caplog.at_level(logging.WARNING, logger="omniact.memory"):
         _said(mem, "Keep Wednesday evenings free, I have pottery class.", "The pottery studio shut down for good.")
