@@ -141,13 +141,17 @@ def test_the_supersede_benchmark_scores_stale_and_wrongly_retired() -> None:
                                 reason="the bench plugin is not installed")
     items = [{"id": "a", "said": ["x", "y", "z"], "then": "t", "retires": [0]},
              {"id": "b", "said": ["x", "y"], "then": "t", "retires": [1]}]
-    results = [{"id": "a", "before": [True, True, False], "after": [True, False, False], "retires": [0]},
-               {"id": "b", "before": [True, True], "after": [True, False], "retires": [1]}]
+    results = [{"id": "a", "kept": [True, True, False], "before": [True, True, False],
+                "after": [True, False, False], "retires": [0]},
+               {"id": "b", "kept": [True, True], "before": [True, True], "after": [True, False], "retires": [1]},
+               {"id": "c", "kept": [True, True], "before": [False, True], "after": [False, True], "retires": []}]
+    items.append({"id": "c", "said": ["x", "y"], "then": "t", "retires": []})
     out = bench.score(results, items)
     assert (out["to_retire"], out["stale"]) == (2, 1)        # a kept its retired rule: stale
-    assert (out["to_keep"], out["wrongly_retired"]) == (2, 1)  # a lost "y"; "z" was never shown
-    assert out["unscored_sentences"] == 1 and out["items_right"] == 1
-    assert [e["id"] for e in out["errors"]] == ["a"]
+    assert (out["to_keep"], out["wrongly_retired"]) == (4, 2)  # a lost "y"; c's "y" retired its "x"
+    assert out["retired_before_the_later_sentence"] == 1
+    assert out["unscored_sentences"] == 1 and out["items_right"] == 1  # a's "z" was never shown
+    assert [e["id"] for e in out["errors"]] == ["a", "c"]
 
 
 def test_the_supersede_benchmark_runs_an_item_through_memory(reader: DurableReader) -> None:
@@ -156,4 +160,4 @@ def test_the_supersede_benchmark_runs_an_item_through_memory(reader: DurableRead
     got = bench.run_item({"id": "a", "said": ["Keep my Thursday evenings free for choir.",
                                               "Lunch meetings are best at half twelve."],
                           "then": "Choir folded over the summer, not enough tenors.", "retires": [0]})
-    assert got["before"] == [True, True] and got["after"] == [False, True]
+    assert got["kept"] == got["before"] == [True, True] and got["after"] == [False, True]

@@ -498,9 +498,10 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("--extraction", choices=("dev", "heldout", "all"),
                         help="score the durable-statement reader on the labelled utterances instead "
                              "(benchmarks/data/memory/extraction_*.json) and exit")
-    parser.add_argument("--supersede", choices=("dev", "heldout", "all"),
+    parser.add_argument("--supersede", choices=("dev", "dev_b", "heldout", "all"),
                         help="which earlier rules a later sentence ends, one item at a time through the real "
-                             "memory (benchmarks/data/memory/supersede_*.json; heldout is never tuned on) and exit")
+                             "memory (benchmarks/data/memory/supersede_*.json; the reader is trained on dev; "
+                             "heldout is never tuned on) and exit")
     parser.add_argument("--acting", choices=("dev", "heldout", "all"),
                         help="constraint satisfaction of the executed plans instead: the agent loop runs each "
                              "case's request with every strategy's context as its memory "
@@ -513,7 +514,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     if args.supersede:
         from .memory_supersede import main as supersede_main
 
-        return supersede_main(["dev", "heldout"] if args.supersede == "all" else [args.supersede],
+        return supersede_main(["dev", "dev_b", "heldout"] if args.supersede == "all" else [args.supersede],
                               Path(args.out), words_only=args.words_only)
     if args.extraction:
         from .memory_extraction import main as extraction_main

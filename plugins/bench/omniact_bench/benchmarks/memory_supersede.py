@@ -11,10 +11,11 @@ sentence is *shown* when its opening words are in that context.
 
 - a retired sentence still shown after is a **stale** rule (what the
   long-horizon benchmark's stale rate counts);
-- a sentence that should hold, shown before but not after, was **wrongly
-  retired**;
-- a sentence memory never showed is not scored (the durable reader's
-  question, scored by ``--extraction``).
+- a sentence that should hold, shown right after it was said but not at the
+  end, was **wrongly retired** (also when another earlier sentence retired
+  it: they all hold together);
+- a sentence memory never showed, even right after it was said, is not
+  scored (the durable reader's question, scored by ``--extraction``).
 
     omniact bench memory --supersede dev|heldout|all
 """
@@ -64,31 +65,39 @@ def run_item(item: dict[str, Any], *, meaning: bool = True) -> dict[str, Any]:
     mem = HierarchicalMemory(InMemoryStore(), budget_tokens=4000, meaning=meaning)
     try:
         t = 1_767_000_000.0
+        kept: list[bool] = []  # each earlier sentence shown right after it was said
         for k, text in enumerate([*item["said"], item["then"]]):
             if k == len(item["said"]):
                 before = mem.context(REQUEST, strategy="full").text
             mem.record(parse_event({"kind": "user_request", "text": text, "timestamp": t + k * DAY}))
             mem.close_segment("subtask done")
             mem.settle()
+            if k < len(item["said"]):
+                kept.append(_shown(mem.context(REQUEST, strategy="full").text, text))
         after = mem.context(REQUEST, strategy="full").text
     finally:
         mem.close()
     said = item["said"]
-    return {"id": item["id"], "before": [_shown(before, s) for s in said],
+    return {"id": item["id"], "kept": kept, "before": [_shown(before, s) for s in said],
             "after": [_shown(after, s) for s in said], "retires": list(item["retires"])}
 
 
 def score(results: list[dict[str, Any]], items: list[dict[str, Any]]) -> dict[str, Any]:
     by_id = {it["id"]: it for it in items}
-    stale = retired_ok = wrong = kept = unscored = 0
+    stale = retired_ok = wrong = kept = unscored = early = 0
     exact = 0
     errors: list[dict[str, Any]] = []
     for r in results:
         ok = True
         for i, (b, a) in enumerate(zip(r["before"], r["after"])):
             should_go = i in r["retires"]
-            if not b:
+            if not r.get("kept", r["before"])[i]:
                 unscored += 1
+                continue
+            if not b:  # the earlier sentences all hold together: one retired by another is lost
+                early += 1
+                wrong += 1
+                ok = False
                 continue
             if should_go and a:
                 stale += 1
@@ -113,7 +122,7 @@ def score(results: list[dict[str, Any]], items: list[dict[str, Any]]) -> dict[st
     return {"items": len(results), "items_right": exact, "item_accuracy": ratio(exact, len(results)),
             "to_retire": stale + retired_ok, "stale": stale, "stale_rate": ratio(stale, stale + retired_ok),
             "to_keep": kept + wrong, "wrongly_retired": wrong, "wrong_retire_rate": ratio(wrong, kept + wrong),
-            "unscored_sentences": unscored, "errors": errors}
+            "retired_before_the_later_sentence": early, "unscored_sentences": unscored, "errors": errors}
 
 
 def evaluate(split: str, *, meaning: bool = True, progress: bool = True) -> dict[str, Any]:
