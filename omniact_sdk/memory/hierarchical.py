@@ -342,31 +342,28 @@ class HierarchicalMemory:
 
     def _supersede_reader(self) -> Optional[SupersedeReader]:
         if self._judge is None and not self._judge_missing:
-            try:
-                judge = SupersedeReader()
-                encoder = getattr(self._vectors.encoder, "name", None)
-                if judge.encoder_name != encoder:
-                    raise ValueError(f"its weights are for {judge.encoder_name!r}, not {encoder!r}")
-                self._judge = judge
-            except (OSError, ValueError) as exc:
-                log.warning("memory: no supersede reader (%s); replaced rules are found by similarity", exc)
-                self._judge_missing = True
+            self._judge = self._shipped(SupersedeReader, "supersede reader", "replaced rules are found by similarity")
+            self._judge_missing = self._judge is None
         return self._judge
 
     def _update_reader(self) -> Optional[UpdateReader]:
-        """The shipped update reader, or None (with one warning) when its weights are
-        missing or were trained on another encoder's embeddings."""
         if self._updates is None and not self._updates_missing:
-            try:
-                reader = UpdateReader()
-                encoder = getattr(self._vectors.encoder, "name", None)
-                if reader.encoder_name != encoder:
-                    raise ValueError(f"its weights are for {reader.encoder_name!r}, not {encoder!r}")
-                self._updates = reader
-            except (OSError, ValueError) as exc:
-                log.warning("memory: no update reader (%s); changes are found by change words", exc)
-                self._updates_missing = True
+            self._updates = self._shipped(UpdateReader, "update reader", "changes are found by change words")
+            self._updates_missing = self._updates is None
         return self._updates
+
+    def _shipped(self, make: Callable[[], Any], what: str, instead: str) -> Any:
+        """A reader on its shipped weights, or None (with one warning) when they are
+        missing or were trained on another encoder's embeddings."""
+        try:
+            reader = make()
+            encoder = getattr(self._vectors.encoder, "name", None)
+            if reader.encoder_name != encoder:
+                raise ValueError(f"its weights are for {reader.encoder_name!r}, not {encoder!r}")
+            return reader
+        except (OSError, ValueError) as exc:
+            log.warning("memory: no %s (%s); %s", what, exc, instead)
+            return None
 
     def _as_change(self, reading: Reading) -> Reading:
         """A sentence read as no rule that changes a rule in force to a new value
